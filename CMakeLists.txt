@@ -3,7 +3,7 @@ project(semfuse VERSION 0.1.0 LANGUAGES CXX)
 
 # Module dependency direction (no upward includes; src/ is the include root):
 #   core <- io, fusion, mesh, sim, eval, viz
-#   nn   <- core, fusion            (the only module that sees LibTorch)
+#   nn   <- core, fusion, io, eval  (the only module that sees LibTorch)
 #   apps/semfuse links all modules.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -66,7 +66,8 @@ semfuse_module(mesh PUBLIC_DEPS semfuse_core)
 semfuse_module(sim PUBLIC_DEPS semfuse_core PRIVATE_DEPS embree ${OpenCV_LIBS})
 semfuse_module(eval PUBLIC_DEPS semfuse_core)
 semfuse_module(viz PUBLIC_DEPS semfuse_core)
-semfuse_module(nn PUBLIC_DEPS semfuse_core PRIVATE_DEPS ${TORCH_LIBRARIES})
+semfuse_module(nn PUBLIC_DEPS semfuse_core semfuse_fusion nlohmann_json::nlohmann_json
+               PRIVATE_DEPS semfuse_io semfuse_eval ${TORCH_LIBRARIES})
 
 add_subdirectory(apps/semfuse)
 

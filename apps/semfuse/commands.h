@@ -11,5 +11,7 @@ void registerFuseCommand(CLI::App& app);
 void registerRenderCommand(CLI::App& app);
 void registerEvalCommand(CLI::App& app);
 void registerSimulateCommand(CLI::App& app);
+void registerTrainCommand(CLI::App& app);
+void registerReconstructCommand(CLI::App& app);
 
 }  // namespace semfuse::cli

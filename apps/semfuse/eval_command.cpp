@@ -68,9 +68,11 @@ Prediction readPrediction(const std::string& dir) {
   if (static_cast<int64_t>(p.labels.labels.size()) != g.numVoxels())
     throw core::IoError(npz_path, "'labels' does not match dims");
   p.observed.assign(p.labels.labels.size(), 0);
-  if (arrays.count("weight")) {
-    const auto w = get("weight").as<float>();
-    if (w.size() != p.observed.size()) throw core::IoError(npz_path, "'weight' does not match dims");
+  // fuse writes the TSDF weight, reconstruct the observation count: either > 0 = observed.
+  const char* observed_key = arrays.count("weight") ? "weight" : arrays.count("count") ? "count" : nullptr;
+  if (observed_key) {
+    const auto w = get(observed_key).as<float>();
+    if (w.size() != p.observed.size()) throw core::IoError(npz_path, std::string("'") + observed_key + "' does not match dims");
     for (size_t v = 0; v < w.size(); ++v) p.observed[v] = w[v] > 0;
   }
   return p;

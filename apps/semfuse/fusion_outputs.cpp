@@ -10,13 +10,13 @@
 
 namespace semfuse::cli {
 
-namespace {
-
-std::vector<int64_t> volumeShape(const core::Grid& g, int channels = 1) {
+std::vector<int64_t> volumeShape(const core::Grid& g, int channels) {
   std::vector<int64_t> shape = {g.dims.z(), g.dims.y(), g.dims.x()};  // NumPy [z, y, x]
   if (channels > 1) shape.push_back(channels);
   return shape;
 }
+
+namespace {
 
 /// The most likely non-free class of a voxel (lowest data-term cost among classes).
 int bestClass(const std::vector<float>& data_term, int64_t voxel, int K) {

@@ -31,6 +31,9 @@ std::vector<MeshStats> writeFusionMeshes(const std::string& dir, const core::Dat
 
 nlohmann::json gridJson(const core::Grid& grid);
 
+/// NumPy shape of a volume: [z, y, x] or [z, y, x, channels] for channels > 1.
+std::vector<int64_t> volumeShape(const core::Grid& grid, int channels = 1);
+
 /// Class name made safe for a file name ("tvs", "my_class").
 std::string fileSafe(const std::string& name);
 

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   semfuse::cli::registerRenderCommand(app);
   semfuse::cli::registerEvalCommand(app);
   semfuse::cli::registerSimulateCommand(app);
+  semfuse::cli::registerTrainCommand(app);
+  semfuse::cli::registerReconstructCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -101,7 +101,8 @@ VolumeMetrics evaluateVolumes(const core::LabelVolume& pred, const core::LabelVo
   const std::vector<int64_t> gt_surface = surfaceVoxels(gt, free_label);
   int64_t tp = 0;
   for (int64_t v : gt_surface) tp += isOccupied(pred.labels[v], free_label);
-  m.completion_tp_rate = ratio(tp, static_cast<int64_t>(gt_surface.size()));
+  m.gt_surface = static_cast<int64_t>(gt_surface.size());
+  m.completion_tp_rate = ratio(tp, m.gt_surface);
   const std::vector<int64_t> pred_surface = surfaceVoxels(pred, free_label);
   if (!gt_surface.empty() && !pred_surface.empty()) {
     auto centres = [&](const std::vector<int64_t>& idx) {

@@ -25,6 +25,7 @@ struct VolumeMetrics {
   double free_accuracy = 0;       ///< FA: labelled free among GT-free voxels
   int64_t observed_occupied = 0;  ///< GT-occupied voxels inside the band of an observation
   double sa_observed = 0;         ///< SA over those
+  int64_t gt_surface = 0;         ///< GT occupied voxels on the boundary of the occupied regions
   double completion_tp_rate = 0;  ///< GT surface voxels reconstructed as occupied
   double surface_distance_vox = 0;  ///< mean distance, reconstructed → GT surface voxels
   std::vector<ClassScore> classes;  ///< per semantic class (free space excluded)

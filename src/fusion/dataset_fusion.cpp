@@ -32,7 +32,9 @@ DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptio
 
   const auto t0 = std::chrono::steady_clock::now();
   std::pair<Eigen::Vector3d, Eigen::Vector3d> bounds;
-  if (options.bounds_m) {
+  if (options.grid) {
+    out.bounds_source = "grid";
+  } else if (options.bounds_m) {
     bounds = *options.bounds_m;
     out.bounds_source = "given";
   } else if (dataset.bounds_m) {
@@ -50,7 +52,9 @@ DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptio
   }
   out.bounds_seconds = since(t0);
 
-  const core::Grid grid = core::Grid::fromBounds(bounds.first, bounds.second, options.voxel_size_m);
+  const core::Grid grid =
+      options.grid ? *options.grid
+                   : core::Grid::fromBounds(bounds.first, bounds.second, options.voxel_size_m);
   out.fuser = std::make_unique<MultiSensorFuser>(grid, dataset.numLabels(), out.sensor_names,
                                                  options.integrator);
   if (options.features) out.fuser->enableFeatures();

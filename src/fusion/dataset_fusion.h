@@ -19,6 +19,9 @@ struct DatasetFusionOptions {
   /// Explicit scene bounds (min, max corners, world metres); else the dataset's own bounds,
   /// else estimated from the frames (estimateSceneBounds).
   std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds_m;
+  /// Fuse on exactly this grid (e.g. the ground truth's, so that training targets align voxel
+  /// for voxel); overrides voxel_size_m and the bounds.
+  std::optional<core::Grid> grid;
   IntegratorOptions integrator;
   bool features = false;  ///< also extract the per-voxel sensor features (FeatureExtractor)
 };

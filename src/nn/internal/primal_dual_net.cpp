@@ -220,8 +220,12 @@ void PrimalDualNetImpl::iterate(PrimalDualState& s, const std::vector<torch::Ten
   }
 }
 
+torch::Tensor PrimalDualNetImpl::logits(const torch::Tensor& u0) {
+  return options_.softmax_scale() * u0 + decoder_->forward(u0);
+}
+
 torch::Tensor PrimalDualNetImpl::decode(const torch::Tensor& u0) {
-  return torch::softmax(options_.softmax_scale() * u0 + decoder_->forward(u0), /*dim=*/1);
+  return torch::softmax(logits(u0), /*dim=*/1);
 }
 
 namespace {

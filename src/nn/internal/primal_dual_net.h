@@ -106,8 +106,10 @@ class PrimalDualNetImpl : public torch::nn::Module {
   /// in the backward pass (used by solve when checkpoint_segment > 0 and grad mode is on).
   void iterateCheckpointed(PrimalDualState& state, const std::vector<torch::Tensor>& f_tilde,
                            int64_t n);
-  /// The decoded probabilities softmax(s·u₀ + R′(u₀)).
+  /// The decoded probabilities softmax(logits(u₀)).
   torch::Tensor decode(const torch::Tensor& u0);
+  /// The decoder's logits s·u₀ + R′(u₀) (the loss takes their log-softmax).
+  torch::Tensor logits(const torch::Tensor& u0);
 
   /// The linear operators of the energy, exposed for tests (adjointness) and diagnostics.
   /// W1_ℓ u: 2×2×2 cross-correlation with TF "SAME" padding (zero pad 0 before, 1 after).

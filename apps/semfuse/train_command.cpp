@@ -1,0 +1,140 @@
+// `semfuse train`: trains a reconstruction model (standard fusion) or a model with learned
+// per-sensor confidences on generated scenes (docs/model.md).
+#include "commands.h"
+#include "progress.h"
+
+#include "core/error.h"
+#include "nn/trainer.h"
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+namespace semfuse::cli {
+
+namespace {
+
+struct TrainArgs {
+  nn::TrainingOptions options;
+  std::string out;
+  std::string features;
+  std::string fusion = "auto";
+  int threads = 0;
+  bool resume = false;
+  bool force = false;
+  bool quiet = false;
+};
+
+void runTrain(TrainArgs a, const CLI::App& cmd) {
+  nn::setComputeThreads(a.threads);
+  auto load_progress = [&](const std::string& scene, size_t done, size_t total) {
+    if (!a.quiet && !scene.empty())
+      std::fprintf(stderr, "loading scenes: %zu/%zu %s (fusing on first use, then cached)\n", done + 1,
+                   total, scene.c_str());
+  };
+  std::unique_ptr<nn::Trainer> trainer;
+  if (a.resume) {
+    if (!std::filesystem::exists(a.out))
+      throw core::IoError(a.out, "no checkpoint to resume from");
+    const int epochs = cmd.count("--epochs") ? a.options.epochs : 0;
+    trainer = std::make_unique<nn::Trainer>(nn::Trainer::resume(a.out, epochs, load_progress));
+    if (!a.quiet)
+      std::fprintf(stderr, "resuming %s after epoch %d of %d\n", a.out.c_str(), trainer->epochsDone(),
+                   trainer->options().epochs);
+  } else {
+    if (std::filesystem::exists(a.out) && !a.force)
+      throw core::IoError(a.out, "exists (use --resume to continue it or --force to start over)");
+    if (a.options.data_dir.empty()) throw std::invalid_argument("--data is required");
+    if (!a.features.empty()) a.options.features = nn::FeatureSelection::parse(a.features);
+    a.options.fusion = a.fusion == "auto" ? (a.features.empty() ? nn::SensorFusion::kStandard
+                                                                : nn::SensorFusion::kLearned)
+                                          : nn::parseSensorFusion(a.fusion);
+    trainer = std::make_unique<nn::Trainer>(a.options, load_progress);
+  }
+  const nn::TrainingOptions& o = trainer->options();
+  if (!a.quiet)
+    std::fprintf(stderr,
+                 "training %s model (%s fusion, sensors %zu, %lld parameters) on %zu scenes "
+                 "(%zu val): %d epochs x %d steps, batch %d, crop %d^3, seed %llu\n",
+                 a.out.c_str(), nn::toString(o.fusion).c_str(), o.sensors.size(),
+                 static_cast<long long>(trainer->model().numParameters()), trainer->numTrainScenes(),
+                 trainer->numValScenes(), o.epochs, trainer->stepsPerEpoch(), o.batch, o.crop,
+                 static_cast<unsigned long long>(o.seed));
+  const size_t total = static_cast<size_t>(o.epochs) * static_cast<size_t>(trainer->stepsPerEpoch());
+  ProgressBar bar("train", total, !a.quiet);
+  size_t logged = trainer->log().size();
+  trainer->run(a.out, [&](const nn::TrainingProgress& p) {
+    if (p.stage == "train") {
+      char suffix[96];
+      std::snprintf(suffix, sizeof suffix, "epoch %d/%d loss %.4f (s %.4f f %.4f)", p.epoch, p.epochs,
+                    p.last.loss, p.last.semantic, p.last.free);
+      bar.update(static_cast<size_t>(p.step), suffix);
+    }
+    // Report the validation of the previous epochs as it appears in the log.
+    for (; logged < trainer->log().size(); ++logged) {
+      const auto& r = trainer->log()[logged];
+      if (r.val_sa && !a.quiet)
+        std::fprintf(stderr, "\nepoch %d: val SA %.4f FA %.4f TP %.4f\n", r.epoch, *r.val_sa, *r.val_fa, *r.val_tp);
+    }
+  });
+  bar.finish();
+  const auto& log = trainer->log();
+  if (!log.empty() && !a.quiet) {
+    const auto& r = log.back();
+    std::fprintf(stderr, "done: epoch %d loss %.4f", r.epoch, r.mean.loss);
+    if (r.val_sa) std::fprintf(stderr, ", val SA %.4f FA %.4f TP %.4f", *r.val_sa, *r.val_fa, *r.val_tp);
+    std::fprintf(stderr, "\nwrote %s (+ .log.csv, .log.json)\n", a.out.c_str());
+  }
+}
+
+}  // namespace
+
+void registerTrainCommand(CLI::App& app) {
+  auto args = std::make_shared<TrainArgs>();
+  CLI::App* cmd = app.add_subcommand("train", "Train a reconstruction model on generated scenes");
+  cmd->footer(R"(DATA is a `semfuse simulate` output (splits.json, scene_NNNN/ with ground truth). Each
+scene is fused once per sensor and cached (DATA/.cache, or --cache). Without --features the model
+uses standard fusion (uniform mean of the sensors' data terms, Cherabier et al.); with
+--features it learns one confidence network per sensor (d = depth patch, g = gradient
+statistics, n = stereo NCC, count = log(1 + n_s)). One epoch = --crops-per-scene random crops
+from every training scene (rotated by k*90 deg about z, flipped in x/y). Checkpoints (MODEL,
+written atomically) hold everything inference needs plus the optimiser state; the log goes to
+MODEL.log.csv and MODEL.log.json. --resume continues a stopped run and ends where an
+uninterrupted run would. See docs/model.md.
+
+Examples:
+  semfuse simulate --scenes 12 --sensors kinect,stereo-sgbm --out sim
+  semfuse train --data sim --sensors kinect --out kinect.pt --epochs 200 --lr 1e-3
+  semfuse train --data sim --sensors kinect,stereo-sgbm --features d,g,n --init-from kinect.pt --out ks.pt
+  semfuse train --resume --out ks.pt --epochs 400)");
+  auto& o = args->options;
+  o.sensors = {"kinect"};
+  cmd->add_option("--data,-d", o.data_dir, "Generated scenes (semfuse simulate output)");
+  cmd->add_option("--out,-o", args->out, "Model checkpoint to write (e.g. model.pt)")->required();
+  cmd->add_option("--sensors", o.sensors, "Sensors, comma-separated")->delimiter(',')->capture_default_str();
+  cmd->add_option("--features", args->features, "Confidence features: d,g,n[,count] (learned fusion)");
+  cmd->add_option("--fusion", args->fusion, "standard | learned | auto (learned iff --features)")
+      ->check(CLI::IsMember({"auto", "standard", "learned"}))->capture_default_str();
+  cmd->add_option("--epochs,-e", o.epochs, "Epochs")->check(CLI::Range(1, 10000000))->capture_default_str();
+  cmd->add_option("--batch,-b", o.batch, "Crops per step")->check(CLI::Range(1, 1024))->capture_default_str();
+  cmd->add_option("--crop", o.crop, "Crop edge (voxels)")->check(CLI::Range(4, 512))->capture_default_str();
+  cmd->add_option("--crops-per-scene", o.crops_per_scene, "Crops per scene and epoch")->check(CLI::Range(1, 10000))->capture_default_str();
+  cmd->add_option("--levels", o.levels, "Multigrid levels L")->check(CLI::Range(1, 6))->capture_default_str();
+  cmd->add_option("--iterations", o.iterations, "Unrolled iterations N")->check(CLI::Range(0, 10000))->capture_default_str();
+  cmd->add_option("--lr", o.learning_rate, "Adam learning rate")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--free-weight", o.free_weight, "Weight of the free-space loss")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--seed,-s", o.seed, "Seed of initialisation and crops")->capture_default_str();
+  cmd->add_option("--validate-every", o.validate_every, "Epochs between validations (0: never)")->capture_default_str();
+  cmd->add_option("--checkpoint-every", o.checkpoint_every, "Epochs between checkpoints")->capture_default_str();
+  cmd->add_option("--init-from", o.init_from, "Standard model to start the reconstruction network from");
+  cmd->add_option("--cache", o.cache_dir, "Cache of fused scenes (default DATA/.cache)");
+  cmd->add_option("--band", o.band_voxels, "Fusion band half-width (voxels)")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--threads,-j", args->threads, "Compute threads (0: all cores)")->capture_default_str();
+  cmd->add_flag("--resume", args->resume, "Continue the run saved in --out");
+  cmd->add_flag("--force", args->force, "Overwrite --out");
+  cmd->add_flag("--quiet,-q", args->quiet, "No progress output");
+  cmd->callback([args, cmd] { runTrain(*args, *cmd); });
+}
+
+}  // namespace semfuse::cli

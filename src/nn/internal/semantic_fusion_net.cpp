@@ -1,0 +1,126 @@
+#include "nn/internal/semantic_fusion_net.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace semfuse::nn::internal {
+
+namespace {
+constexpr int64_t kHidden[] = {100, 50, 20, 10};
+constexpr double kLastLayerInitStd = 1e-3;  // c ≈ 1 + O(1e-3) at the start
+}  // namespace
+
+ConfidenceNetImpl::ConfidenceNetImpl(int64_t num_inputs) {
+  int64_t in = num_inputs;
+  int i = 0;
+  for (int64_t out : kHidden) {
+    layers_.push_back(register_module("fc" + std::to_string(i++), torch::nn::Linear(in, out)));
+    in = out;
+  }
+  layers_.push_back(register_module("fc" + std::to_string(i), torch::nn::Linear(in, 1)));
+  torch::NoGradGuard no_grad;
+  layers_.back()->weight.normal_(0.0, kLastLayerInitStd);
+  layers_.back()->bias.fill_(1.0);
+}
+
+torch::Tensor ConfidenceNetImpl::forward(const torch::Tensor& x) {
+  torch::Tensor h = x;
+  for (auto& layer : layers_) h = torch::relu(layer(h));
+  return h.squeeze(1);
+}
+
+SemanticFusionNetImpl::SemanticFusionNetImpl(const ModelConfig& config) : config_(config) {
+  config_.validate();
+  PrimalDualNetOptions o(config_.numLabels());
+  o.levels(config_.levels)
+      .iterations(config_.iterations)
+      .sigma(config_.sigma)
+      .tau(config_.tau)
+      .softmax_scale(config_.softmax_scale)
+      .exact_adjoint(config_.exact_adjoint)
+      .checkpoint_segment(10);
+  net_ = register_module("reconstruction", PrimalDualNet(o));
+  if (config_.fusion == SensorFusion::kLearned) {
+    const int64_t F = config_.features.numInputs();
+    const auto idx = config_.features.featureIndices();
+    feature_index_ = torch::tensor(std::vector<int64_t>(idx.begin(), idx.end()), torch::kInt64);
+    for (size_t s = 0; s < config_.sensors.size(); ++s) {
+      const std::string name = "sensor" + std::to_string(s);
+      confidence_.push_back(register_module("confidence_" + name, ConfidenceNet(F)));
+      feature_mean_.push_back(register_buffer("feature_mean_" + name, torch::zeros({F})));
+      feature_std_.push_back(register_buffer("feature_std_" + name, torch::ones({F})));
+    }
+  }
+}
+
+torch::Tensor SemanticFusionNetImpl::rawInputs(const SensorTensors& sensor) const {
+  // [N, C, D, H, W] → rows of observed voxels [M, C].
+  const torch::Tensor mask = (sensor.count > 0).flatten();
+  std::vector<torch::Tensor> parts;
+  if (feature_index_.numel() > 0) {
+    if (!sensor.features.defined())
+      throw std::invalid_argument("the model's confidence networks need sensor features");
+    parts.push_back(sensor.features.index_select(1, feature_index_));
+  }
+  if (config_.features.log_count) parts.push_back(torch::log1p(sensor.count));
+  const torch::Tensor x = torch::cat(parts, 1);
+  const int64_t F = x.size(1);
+  return x.permute({0, 2, 3, 4, 1}).reshape({-1, F}).index({mask});
+}
+
+void SemanticFusionNetImpl::setStandardisation(size_t s, const torch::Tensor& mean,
+                                               const torch::Tensor& std) {
+  torch::NoGradGuard no_grad;
+  feature_mean_.at(s).copy_(mean);
+  feature_std_.at(s).copy_(std);
+}
+
+torch::Tensor SemanticFusionNetImpl::confidence(size_t s, const SensorTensors& sensor) {
+  const torch::Tensor& count = sensor.count;
+  const torch::Tensor idx = (count > 0).flatten().nonzero().squeeze(1);
+  const torch::Tensor x = rawInputs(sensor);
+  const torch::Tensor z = (x - feature_mean_.at(s)) / feature_std_.at(s);
+  const torch::Tensor c = confidence_.at(s)->forward(z);
+  return torch::zeros({count.numel()}, c.options()).index_put({idx}, c).view(count.sizes());
+}
+
+torch::Tensor SemanticFusionNetImpl::fuse(const std::vector<SensorTensors>& sensors,
+                                          std::vector<torch::Tensor>* confidences) {
+  if (sensors.size() != config_.sensors.size())
+    throw std::invalid_argument("model expects " + std::to_string(config_.sensors.size()) +
+                                " sensors, got " + std::to_string(sensors.size()));
+  if (confidences) confidences->clear();
+  torch::Tensor f;
+  if (config_.fusion == SensorFusion::kLearned) {
+    for (size_t s = 0; s < sensors.size(); ++s) {
+      const torch::Tensor c = confidence(s, sensors[s]);
+      if (confidences) confidences->push_back(c);
+      const torch::Tensor term = c * sensors[s].data_term;
+      f = f.defined() ? f + term : term;
+    }
+    return f;
+  }
+  torch::Tensor observers;
+  for (const auto& s : sensors) {
+    const torch::Tensor seen = (s.count > 0).to(s.data_term.scalar_type());
+    f = f.defined() ? f + s.data_term : s.data_term;
+    observers = observers.defined() ? observers + seen : seen;
+  }
+  return f / observers.clamp_min(1.0);
+}
+
+void SemanticFusionNetImpl::setStandardSensors(const std::vector<std::string>& sensors) {
+  if (config_.fusion != SensorFusion::kStandard)
+    throw std::invalid_argument("only a standard-fusion model can change its sensors");
+  ModelConfig c = config_;
+  c.sensors = sensors;
+  c.validate();
+  config_ = c;
+}
+
+torch::Tensor SemanticFusionNetImpl::logits(const torch::Tensor& f) {
+  const PrimalDualState state = net_->solve(f);
+  return net_->logits(state.u[0]);
+}
+
+}  // namespace semfuse::nn::internal

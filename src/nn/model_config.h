@@ -1,0 +1,67 @@
+#pragma once
+/// @file What a trained model is: its label set, sensors, feature groups and solver settings.
+/// Torch-free; stored as JSON inside every checkpoint (docs/model.md).
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace semfuse::nn {
+
+/// Which of the 13 per-sensor features (core/feature_volume.h) feed the confidence networks:
+/// the paper's ablation groups d (depth patch, 9), g (gradient statistics, 2) and n (stereo
+/// NCC, 2), plus log(1 + n_s) of the observation count as an optional 14th input.
+struct FeatureSelection {
+  bool depth = true;
+  bool gradient = true;
+  bool ncc = true;
+  bool log_count = false;
+
+  /// Parses "d,g,n" style lists (letters d, g, n and "count"); throws std::invalid_argument
+  /// naming an unknown group or an empty list.
+  static FeatureSelection parse(const std::string& groups);
+  std::string toString() const;  ///< e.g. "d,g" or "d,g,n,count"
+  /// Indices into the 13 features of the selected groups, in order.
+  std::vector<int> featureIndices() const;
+  /// Inputs of a confidence network: featureIndices().size() + log_count.
+  int numInputs() const;
+};
+
+/// How the sensors' data terms are combined in front of the reconstruction network.
+enum class SensorFusion {
+  kStandard,  ///< uniform mean over the sensors observing a voxel (Cherabier et al. baseline)
+  kLearned,   ///< f = Σ_s c_s ∘ f_s with one learned confidence network per sensor (paper §3.1)
+};
+
+struct ModelConfig {
+  /// Semantic classes (free space excluded); the network has K = classes.size() + 1 labels.
+  std::vector<std::string> classes;
+  SensorFusion fusion = SensorFusion::kStandard;
+  /// The sensors the model was trained with, in input order (learned models need exactly these).
+  std::vector<std::string> sensors;
+  FeatureSelection features;
+  // Solver (DESIGN.md §5).
+  int levels = 3;
+  int iterations = 50;
+  double sigma = 0.2;
+  double tau = 0.2;
+  double softmax_scale = 10.0;
+  bool exact_adjoint = false;
+  // Fusion settings the training data was made with; reconstruct uses them by default.
+  double voxel_size_m = 0.05;
+  double band_voxels = 2.0;
+
+  int numLabels() const { return static_cast<int>(classes.size()) + 1; }
+  int levelMultiple() const { return 1 << (levels - 1); }
+  /// Throws std::invalid_argument on an impossible configuration.
+  void validate() const;
+};
+
+nlohmann::json toJson(const ModelConfig& config);
+/// Throws std::invalid_argument naming the offending field.
+ModelConfig modelConfigFromJson(const nlohmann::json& j);
+std::string toString(SensorFusion fusion);  ///< "standard" / "learned"
+SensorFusion parseSensorFusion(const std::string& s);
+
+}  // namespace semfuse::nn

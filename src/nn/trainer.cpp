@@ -1,0 +1,461 @@
+#include "nn/trainer.h"
+
+#include "core/error.h"
+#include "eval/metrics.h"
+#include "io/atomic_file.h"
+#include "io/dataset_reader.h"
+#include "nn/internal/model_impl.h"
+#include "nn/internal/training_step.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+namespace semfuse::nn {
+
+namespace fs = std::filesystem;
+using internal::SensorTensors;
+
+namespace {
+
+uint64_t splitMix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+std::vector<std::string> splitScenes(const std::string& data_dir, const std::string& part) {
+  const std::string path = data_dir + "/splits.json";
+  std::ifstream in(path);
+  if (!in) throw core::IoError(path, "cannot open (is --data a `semfuse simulate` output?)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+    return j.at(part).get<std::vector<std::string>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw core::IoError(path, std::string("invalid splits file: ") + e.what());
+  }
+}
+
+/// A training scene as tensors: the model's sensors and the ground truth (−1 = unknown).
+struct SceneTensors {
+  std::string name;
+  std::vector<SensorTensors> sensors;  // [1, C, nz, ny, nx]
+  torch::Tensor ground_truth;          // [1, nz, ny, nx] int64
+};
+
+torch::Tensor groundTruthTensor(const core::LabelVolume& gt) {
+  const auto& g = gt.grid;
+  torch::Tensor t = torch::from_blob(const_cast<uint8_t*>(gt.labels.data()),
+                                     {1, g.dims.z(), g.dims.y(), g.dims.x()}, torch::kUInt8)
+                        .to(torch::kInt64);
+  t.masked_fill_(t == core::kUnknownLabel, -1);
+  return t;
+}
+
+std::vector<uint8_t> observedMask(const SceneVolumes& scene) {
+  std::vector<uint8_t> obs(static_cast<size_t>(scene.grid.numVoxels()), 0);
+  for (const auto& s : scene.sensors)
+    for (size_t v = 0; v < obs.size(); ++v) obs[v] |= s.count[v] > 0;
+  return obs;
+}
+
+/// Pads the spatial dims of every tensor at their end to at least `size` (zeros: unobserved;
+/// ground truth −1: unknown).
+void padToAtLeast(SceneTensors& s, int64_t size) {
+  const auto& ref = s.ground_truth;
+  const int64_t ez = std::max<int64_t>(0, size - ref.size(1)), ey = std::max<int64_t>(0, size - ref.size(2)),
+                ex = std::max<int64_t>(0, size - ref.size(3));
+  if (ez == 0 && ey == 0 && ex == 0) return;
+  namespace F = torch::nn::functional;
+  const auto opts = F::PadFuncOptions({0, ex, 0, ey, 0, ez});
+  for (auto& t : s.sensors) {
+    t.data_term = F::pad(t.data_term, opts);
+    t.count = F::pad(t.count, opts);
+    if (t.features.defined()) t.features = F::pad(t.features, opts);
+  }
+  s.ground_truth = F::pad(s.ground_truth, F::PadFuncOptions({0, ex, 0, ey, 0, ez}).value(-1));
+}
+
+}  // namespace
+
+nlohmann::json toJson(const TrainingOptions& o) {
+  return {{"data_dir", o.data_dir},       {"cache_dir", o.cache_dir},
+          {"sensors", o.sensors},         {"fusion", toString(o.fusion)},
+          {"features", o.features.toString()},
+          {"levels", o.levels},           {"iterations", o.iterations},
+          {"epochs", o.epochs},           {"crops_per_scene", o.crops_per_scene},
+          {"batch", o.batch},             {"crop", o.crop},
+          {"learning_rate", o.learning_rate}, {"free_weight", o.free_weight},
+          {"band_voxels", o.band_voxels}, {"seed", o.seed},
+          {"validate_every", o.validate_every}, {"checkpoint_every", o.checkpoint_every},
+          {"init_from", o.init_from}};
+}
+
+TrainingOptions trainingOptionsFromJson(const nlohmann::json& j) {
+  TrainingOptions o;
+  try {
+    o.data_dir = j.at("data_dir").get<std::string>();
+    o.cache_dir = j.at("cache_dir").get<std::string>();
+    o.sensors = j.at("sensors").get<std::vector<std::string>>();
+    o.fusion = parseSensorFusion(j.at("fusion").get<std::string>());
+    o.features = FeatureSelection::parse(j.at("features").get<std::string>());
+    o.levels = j.at("levels").get<int>();
+    o.iterations = j.at("iterations").get<int>();
+    o.epochs = j.at("epochs").get<int>();
+    o.crops_per_scene = j.at("crops_per_scene").get<int>();
+    o.batch = j.at("batch").get<int>();
+    o.crop = j.at("crop").get<int>();
+    o.learning_rate = j.at("learning_rate").get<double>();
+    o.free_weight = j.at("free_weight").get<double>();
+    o.band_voxels = j.at("band_voxels").get<double>();
+    o.seed = j.at("seed").get<uint64_t>();
+    o.validate_every = j.at("validate_every").get<int>();
+    o.checkpoint_every = j.at("checkpoint_every").get<int>();
+    o.init_from = j.at("init_from").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(std::string("training options: ") + e.what());
+  }
+  return o;
+}
+
+struct Trainer::Impl {
+  TrainingOptions options;
+  std::unique_ptr<ReconstructionModel> model;
+  std::unique_ptr<torch::optim::Adam> optimizer;
+  std::vector<SceneTensors> train;
+  std::vector<SceneVolumes> val;
+  std::vector<EpochRecord> log;
+  int epochs_done = 0;
+
+  internal::SemanticFusionNetImpl& net() { return *model->impl().net; }
+  const internal::SemanticFusionNetImpl& net() const { return *model->impl().net; }
+
+  void load(const LoadProgressFn& progress) {
+    const TrainingOptions& o = options;
+    if (o.sensors.empty()) throw std::invalid_argument("training needs at least one sensor");
+    if (o.batch < 1 || o.crop < 4 || o.epochs < 0 || o.crops_per_scene < 1)
+      throw std::invalid_argument("training: batch, crop (>= 4), epochs and crops per scene must be positive");
+    const std::string cache = o.cache_dir.empty() ? o.data_dir + "/.cache" : o.cache_dir;
+    const auto train_names = splitScenes(o.data_dir, "train");
+    const auto val_names = splitScenes(o.data_dir, "val");
+    if (train_names.empty()) throw std::invalid_argument(o.data_dir + "/splits.json: no training scenes");
+    SceneFusionSettings settings;
+    settings.band_voxels = o.band_voxels;
+    settings.features = o.fusion == SensorFusion::kLearned;
+    const size_t total = train_names.size() + val_names.size();
+    size_t done = 0;
+    std::optional<core::Grid> first_grid;
+    auto load_scene = [&](const std::string& name) {
+      if (progress) progress(name, done, total);
+      const std::string dir = o.data_dir + "/" + name;
+      const core::Dataset ds = io::openDataset(dir);
+      if (!ds.ground_truth) throw std::invalid_argument(dir + ": scene has no ground truth");
+      settings.voxel_size_m = ds.ground_truth->grid.voxel_size_m;
+      SceneVolumes scene = fuseScene(ds, o.sensors, settings, cache + "/" + name);
+      ++done;
+      return scene;
+    };
+    std::vector<SceneVolumes> train_volumes;
+    for (const auto& name : train_names) train_volumes.push_back(load_scene(name));
+    for (const auto& name : val_names) val.push_back(load_scene(name));
+    if (progress) progress("", done, total);
+
+    ModelConfig config;
+    config.classes = train_volumes.front().classes;
+    config.fusion = o.fusion;
+    config.sensors = o.sensors;
+    config.features = o.features;
+    config.levels = o.levels;
+    config.iterations = o.iterations;
+    config.voxel_size_m = train_volumes.front().grid.voxel_size_m;
+    config.band_voxels = o.band_voxels;
+    for (size_t i = 0; i < train_volumes.size(); ++i) {
+      const auto& s = train_volumes[i];
+      if (s.classes != config.classes)
+        throw std::invalid_argument(o.data_dir + "/" + train_names[i] + ": classes differ from the first scene's");
+      if (std::abs(s.grid.voxel_size_m - config.voxel_size_m) > 1e-9)
+        throw std::invalid_argument(o.data_dir + "/" + train_names[i] + ": voxel size differs from the first scene's");
+    }
+    if (!model) model = std::make_unique<ReconstructionModel>(ReconstructionModel::create(config, o.seed));
+
+    const int64_t crop = (o.crop + config.levelMultiple() - 1) / config.levelMultiple() * config.levelMultiple();
+    for (size_t i = 0; i < train_volumes.size(); ++i) {
+      SceneTensors t;
+      t.name = train_names[i];
+      t.sensors = internal::sceneTensors(net(), train_volumes[i]);
+      t.ground_truth = groundTruthTensor(*train_volumes[i].ground_truth);
+      padToAtLeast(t, crop);
+      train.push_back(std::move(t));
+    }
+  }
+
+  /// Per-sensor mean and std of the confidence inputs over the observed training voxels.
+  void computeStandardisation() {
+    for (size_t s = 0; s < options.sensors.size(); ++s) {
+      std::vector<torch::Tensor> rows;
+      for (const auto& scene : train) rows.push_back(net().rawInputs(scene.sensors[s]).to(torch::kFloat64));
+      const torch::Tensor x = torch::cat(rows, 0);
+      if (x.size(0) < 2)
+        throw std::invalid_argument("sensor '" + options.sensors[s] + "' observes no training voxel");
+      const torch::Tensor mean = x.mean(0);
+      torch::Tensor std = x.std(0);
+      std = torch::where(std > 1e-6, std, torch::ones_like(std));
+      net().setStandardisation(s, mean.to(torch::kFloat32), std.to(torch::kFloat32));
+    }
+  }
+
+  void initFrom(const std::string& path) {
+    ReconstructionModel pre = ReconstructionModel::load(path);
+    const ModelConfig& a = pre.config();
+    const ModelConfig& b = net().config();
+    if (a.classes != b.classes || a.levels != b.levels)
+      throw core::ModelError(path + ": its classes or levels differ from this training run's");
+    torch::NoGradGuard no_grad;
+    auto src = pre.impl().net->net()->named_parameters();
+    for (auto& p : net().net()->named_parameters()) p.value().copy_(src[p.key()]);
+  }
+
+  void makeOptimizer() {
+    optimizer = std::make_unique<torch::optim::Adam>(
+        net().parameters(), torch::optim::AdamOptions(options.learning_rate));
+  }
+
+  int64_t cropSize() const {
+    const int64_t m = net().config().levelMultiple();
+    return (options.crop + m - 1) / m * m;
+  }
+
+  int stepsPerEpoch() const {
+    const size_t crops = train.size() * static_cast<size_t>(options.crops_per_scene);
+    return static_cast<int>((crops + static_cast<size_t>(options.batch) - 1) / static_cast<size_t>(options.batch));
+  }
+
+  /// A random crop of one scene with a random rotation k·90° about z and flips along x and y,
+  /// the same for every input and the ground truth. Retries crops that are mostly unknown.
+  void sampleCrop(const SceneTensors& scene, std::mt19937_64& rng, std::vector<std::vector<torch::Tensor>>& parts,
+                  std::vector<torch::Tensor>& gts) {
+    const int64_t c = cropSize();
+    const auto& gt = scene.ground_truth;
+    std::array<int64_t, 3> b{};
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      for (int d = 0; d < 3; ++d) {
+        const int64_t range = gt.size(d + 1) - c;
+        b[d] = range > 0 ? static_cast<int64_t>(rng() % static_cast<uint64_t>(range + 1)) : 0;
+      }
+      const torch::Tensor g = gt.slice(1, b[0], b[0] + c).slice(2, b[1], b[1] + c).slice(3, b[2], b[2] + c);
+      const double known = (g >= 0).sum().item<double>() / static_cast<double>(g.numel());
+      if (known >= 0.1) break;
+    }
+    const int k = static_cast<int>(rng() % 4);
+    const bool flip_x = rng() & 1, flip_y = rng() & 1;
+    auto augment = [&](torch::Tensor t, int64_t first_spatial) {
+      // spatial dims: first_spatial = z, +1 = y, +2 = x
+      t = t.slice(first_spatial, b[0], b[0] + c).slice(first_spatial + 1, b[1], b[1] + c)
+              .slice(first_spatial + 2, b[2], b[2] + c);
+      if (k) t = torch::rot90(t, k, {first_spatial + 1, first_spatial + 2});
+      if (flip_x) t = t.flip({first_spatial + 2});
+      if (flip_y) t = t.flip({first_spatial + 1});
+      return t.contiguous();
+    };
+    for (size_t s = 0; s < scene.sensors.size(); ++s) {
+      const auto& st = scene.sensors[s];
+      parts[s * 3 + 0].push_back(augment(st.data_term, 2));
+      parts[s * 3 + 1].push_back(augment(st.count, 2));
+      if (st.features.defined()) parts[s * 3 + 2].push_back(augment(st.features, 2));
+    }
+    gts.push_back(augment(gt, 1));
+  }
+
+  EpochRecord trainEpoch(const ProgressFn& progress) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const int epoch = epochs_done + 1;
+    // Crops depend only on (seed, epoch): a resumed run draws exactly the same ones.
+    std::mt19937_64 rng(splitMix(options.seed ^ splitMix(static_cast<uint64_t>(epoch))));
+    std::vector<size_t> order;
+    for (int r = 0; r < options.crops_per_scene; ++r)
+      for (size_t i = 0; i < train.size(); ++i) order.push_back(i);
+    std::shuffle(order.begin(), order.end(), rng);
+    const size_t B = static_cast<size_t>(options.batch);
+    while (order.size() % B) order.push_back(static_cast<size_t>(rng() % train.size()));
+
+    EpochRecord rec;
+    rec.epoch = epoch;
+    const int64_t steps_total = static_cast<int64_t>(stepsPerEpoch()) * options.epochs;
+    for (size_t first = 0; first < order.size(); first += B) {
+      const size_t S = options.sensors.size();
+      std::vector<std::vector<torch::Tensor>> parts(S * 3);
+      std::vector<torch::Tensor> gts;
+      for (size_t i = first; i < first + B; ++i) sampleCrop(train[order[i]], rng, parts, gts);
+      internal::TrainingBatch batch;
+      for (size_t s = 0; s < S; ++s) {
+        SensorTensors t;
+        t.data_term = torch::cat(parts[s * 3], 0);
+        t.count = torch::cat(parts[s * 3 + 1], 0);
+        if (!parts[s * 3 + 2].empty()) t.features = torch::cat(parts[s * 3 + 2], 0);
+        batch.sensors.push_back(std::move(t));
+      }
+      batch.ground_truth = torch::cat(gts, 0);
+      const StepLosses l = internal::trainingStep(net(), *optimizer, batch, options.free_weight);
+      rec.mean.loss += l.loss;
+      rec.mean.semantic += l.semantic;
+      rec.mean.free += l.free;
+      ++rec.steps;
+      if (progress) {
+        TrainingProgress p;
+        p.epoch = epoch;
+        p.epochs = options.epochs;
+        p.step = static_cast<int64_t>(epochs_done) * stepsPerEpoch() + rec.steps;
+        p.total_steps = steps_total;
+        p.last = l;
+        p.stage = "train";
+        progress(p);
+      }
+    }
+    rec.mean.loss /= rec.steps;
+    rec.mean.semantic /= rec.steps;
+    rec.mean.free /= rec.steps;
+    rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++epochs_done;
+    return rec;
+  }
+
+  std::array<double, 3> validate() {
+    // Pool the counts over the val scenes (not a mean of per-scene ratios).
+    double sa_n = 0, sa_d = 0, fa_n = 0, fa_d = 0, tp_n = 0, tp_d = 0;
+    for (const auto& scene : val) {
+      const Reconstruction r = model->reconstruct(scene);
+      const std::vector<uint8_t> obs = observedMask(scene);
+      const eval::VolumeMetrics m = eval::evaluateVolumes(r.labels, *scene.ground_truth, scene.classes, &obs);
+      sa_n += m.semantic_accuracy * m.gt_occupied;
+      sa_d += m.gt_occupied;
+      fa_n += m.free_accuracy * m.gt_free;
+      fa_d += m.gt_free;
+      tp_n += m.completion_tp_rate * m.gt_surface;
+      tp_d += m.gt_surface;
+    }
+    return {sa_d ? sa_n / sa_d : 0, fa_d ? fa_n / fa_d : 0, tp_d ? tp_n / tp_d : 0};
+  }
+
+  nlohmann::json trainingRecord() const {
+    nlohmann::json entries = nlohmann::json::array();
+    for (const auto& r : log) {
+      nlohmann::json e = {{"epoch", r.epoch}, {"steps", r.steps}, {"loss", r.mean.loss},
+                          {"loss_semantic", r.mean.semantic}, {"loss_free", r.mean.free},
+                          {"seconds", r.seconds}};
+      if (r.val_sa) e["val_sa"] = *r.val_sa, e["val_fa"] = *r.val_fa, e["val_tp"] = *r.val_tp;
+      entries.push_back(e);
+    }
+    return {{"options", toJson(options)}, {"epochs_done", epochs_done}, {"seed", options.seed},
+            {"train_scenes", train.size()}, {"val_scenes", val.size()}, {"log", entries}};
+  }
+
+  void writeLogs(const std::string& checkpoint) const {
+    std::ostringstream csv;
+    csv << "epoch,steps,loss,loss_semantic,loss_free,seconds,val_sa,val_fa,val_tp\n";
+    for (const auto& r : log) {
+      csv << r.epoch << ',' << r.steps << ',' << r.mean.loss << ',' << r.mean.semantic << ','
+          << r.mean.free << ',' << r.seconds << ',';
+      if (r.val_sa) csv << *r.val_sa << ',' << *r.val_fa << ',' << *r.val_tp;
+      else csv << ",,";
+      csv << '\n';
+    }
+    io::writeTextFile(checkpoint + ".log.csv", csv.str());
+    io::writeTextFile(checkpoint + ".log.json", trainingRecord().dump(2) + "\n");
+  }
+};
+
+Trainer::Trainer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Trainer::Trainer(Trainer&&) noexcept = default;
+Trainer::~Trainer() = default;
+
+Trainer::Trainer(const TrainingOptions& options, const LoadProgressFn& load_progress)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  impl_->load(load_progress);
+  if (options.fusion == SensorFusion::kLearned) impl_->computeStandardisation();
+  if (!options.init_from.empty()) impl_->initFrom(options.init_from);
+  impl_->makeOptimizer();
+}
+
+Trainer Trainer::resume(const std::string& checkpoint, int epochs, const LoadProgressFn& load_progress) {
+  ReconstructionModel model = ReconstructionModel::load(checkpoint);
+  const nlohmann::json& rec = model.training();
+  if (!rec.is_object() || !rec.contains("options"))
+    throw core::ModelError(checkpoint + ": not a training checkpoint (no training record)");
+  auto impl = std::make_unique<Impl>();
+  try {
+    impl->options = trainingOptionsFromJson(rec.at("options"));
+    impl->epochs_done = rec.at("epochs_done").get<int>();
+    for (const auto& e : rec.at("log")) {
+      EpochRecord r;
+      r.epoch = e.at("epoch").get<int>();
+      r.steps = e.at("steps").get<int>();
+      r.mean = {e.at("loss").get<double>(), e.at("loss_semantic").get<double>(), e.at("loss_free").get<double>()};
+      r.seconds = e.at("seconds").get<double>();
+      if (e.contains("val_sa"))
+        r.val_sa = e["val_sa"].get<double>(), r.val_fa = e["val_fa"].get<double>(), r.val_tp = e["val_tp"].get<double>();
+      impl->log.push_back(r);
+    }
+  } catch (const std::exception& e) {
+    throw core::ModelError(checkpoint + ": corrupt training record (" + e.what() + ")");
+  }
+  if (epochs > 0) impl->options.epochs = epochs;
+  impl->model = std::make_unique<ReconstructionModel>(std::move(model));
+  impl->load(load_progress);  // reuses the loaded model; standardisation comes from the checkpoint
+  impl->makeOptimizer();
+  internal::readOptimizerState(checkpoint, *impl->optimizer);
+  return Trainer(std::move(impl));
+}
+
+void Trainer::run(const std::string& checkpoint_path, const ProgressFn& progress) {
+  Impl& m = *impl_;
+  while (m.epochs_done < m.options.epochs) {
+    EpochRecord rec = m.trainEpoch(progress);
+    const bool last = m.epochs_done == m.options.epochs;
+    if (!m.val.empty() && m.options.validate_every > 0 &&
+        (m.epochs_done % m.options.validate_every == 0 || last)) {
+      if (progress) {
+        TrainingProgress p;
+        p.epoch = rec.epoch;
+        p.epochs = m.options.epochs;
+        p.stage = "validate";
+        progress(p);
+      }
+      const auto v = m.validate();
+      rec.val_sa = v[0], rec.val_fa = v[1], rec.val_tp = v[2];
+    }
+    m.log.push_back(rec);
+    if (last || (m.options.checkpoint_every > 0 && m.epochs_done % m.options.checkpoint_every == 0)) {
+      save(checkpoint_path);
+      m.writeLogs(checkpoint_path);
+    }
+  }
+}
+
+EpochRecord Trainer::trainEpoch(const ProgressFn& progress) {
+  EpochRecord r = impl_->trainEpoch(progress);
+  impl_->log.push_back(r);
+  return r;
+}
+
+std::array<double, 3> Trainer::validate() { return impl_->validate(); }
+
+void Trainer::save(const std::string& path) const {
+  internal::writeCheckpoint(path, impl_->net(), impl_->trainingRecord(), impl_->optimizer.get());
+}
+
+const TrainingOptions& Trainer::options() const { return impl_->options; }
+int Trainer::epochsDone() const { return impl_->epochs_done; }
+const std::vector<EpochRecord>& Trainer::log() const { return impl_->log; }
+size_t Trainer::numTrainScenes() const { return impl_->train.size(); }
+size_t Trainer::numValScenes() const { return impl_->val.size(); }
+int Trainer::stepsPerEpoch() const { return impl_->stepsPerEpoch(); }
+const ReconstructionModel& Trainer::model() const { return *impl_->model; }
+
+}  // namespace semfuse::nn

@@ -1,0 +1,113 @@
+#pragma once
+/// @file Training a semantic fusion model on generated scenes (DESIGN.md §6): cached fused
+/// volumes, augmented random crops, the loss L_s + λ_f L_f, Adam, validation, checkpoints that
+/// resume exactly. Torch-free interface.
+
+#include "nn/model_config.h"
+#include "nn/reconstruction_model.h"
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace semfuse::nn {
+
+struct TrainingOptions {
+  /// A `semfuse simulate` output: splits.json and one native dataset with ground truth per scene.
+  std::string data_dir;
+  /// Cached fused volumes per scene and sensor; empty: DATA/.cache.
+  std::string cache_dir;
+  std::vector<std::string> sensors;
+  SensorFusion fusion = SensorFusion::kStandard;
+  FeatureSelection features;
+  int levels = 3;
+  int iterations = 50;
+  int epochs = 1000;           ///< one epoch = crops_per_scene crops from every training scene
+  int crops_per_scene = 1;
+  int batch = 4;
+  int crop = 24;               ///< crop edge in voxels (rounded up to the level multiple)
+  double learning_rate = 1e-4;
+  double free_weight = 1.5;    ///< λ_f of L = L_s + λ_f L_f
+  double band_voxels = 2.0;
+  uint64_t seed = 0;
+  int validate_every = 10;     ///< epochs; 0: never
+  int checkpoint_every = 10;   ///< epochs; the last epoch always writes one
+  /// A standard model whose reconstruction network initialises this one (learned confidences
+  /// on top of a pretrained network, paper §4).
+  std::string init_from;
+};
+
+nlohmann::json toJson(const TrainingOptions& options);
+TrainingOptions trainingOptionsFromJson(const nlohmann::json& j);
+
+struct StepLosses {
+  double loss = 0, semantic = 0, free = 0;  ///< L, L_s, L_f
+};
+
+struct EpochRecord {
+  int epoch = 0;  ///< 1-based
+  int steps = 0;
+  StepLosses mean;  ///< over the epoch's steps
+  double seconds = 0;
+  /// Validation (every validate_every epochs): SA, FA and completion TP rate over the val scenes.
+  std::optional<double> val_sa, val_fa, val_tp;
+};
+
+struct TrainingProgress {
+  int epoch = 0, epochs = 0;
+  int64_t step = 0, total_steps = 0;  ///< over the whole run
+  StepLosses last;
+  std::string stage;  ///< "train", "validate", "checkpoint"
+};
+
+class Trainer {
+ public:
+  using ProgressFn = std::function<void(const TrainingProgress&)>;
+  using LoadProgressFn = std::function<void(const std::string& scene, size_t done, size_t total)>;
+
+  /// Loads (fusing and caching where needed) the train and val scenes of options.data_dir and
+  /// creates a fresh model from options.seed. Throws std::invalid_argument / core::IoError
+  /// naming the offending scene or file.
+  Trainer(const TrainingOptions& options, const LoadProgressFn& load_progress = {});
+  /// Continues the run saved in `checkpoint` (written by save()); `epochs` > 0 replaces the
+  /// target epoch count. The run ends where an uninterrupted one would.
+  static Trainer resume(const std::string& checkpoint, int epochs = 0,
+                        const LoadProgressFn& load_progress = {});
+  Trainer(Trainer&&) noexcept;
+  ~Trainer();
+
+  /// Trains until options().epochs, validating and checkpointing to `checkpoint_path` as
+  /// configured, and writing the log beside it (<path>.log.csv / .log.json) after each epoch.
+  void run(const std::string& checkpoint_path, const ProgressFn& progress = {});
+
+  /// One epoch: its crops (drawn from seed and epoch number, so resume reproduces them),
+  /// in batches, each through step().
+  EpochRecord trainEpoch(const ProgressFn& progress = {});
+  /// Full-scene inference on the val scenes: (SA, FA, TP) pooled over them.
+  std::array<double, 3> validate();
+  /// Writes the checkpoint (model, optimiser, options, log) atomically.
+  void save(const std::string& path) const;
+
+  const TrainingOptions& options() const;
+  int epochsDone() const;
+  const std::vector<EpochRecord>& log() const;
+  size_t numTrainScenes() const;
+  size_t numValScenes() const;
+  int stepsPerEpoch() const;
+  /// The model being trained (for inference and tests).
+  const ReconstructionModel& model() const;
+
+  struct Impl;
+
+ private:
+  explicit Trainer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace semfuse::nn
