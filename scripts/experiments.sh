@@ -20,14 +20,13 @@ train() {  # NAME ARGS...: trains $work/NAME.pt unless it exists
   echo "trained $name"
 }
 train kinect --sensors kinect --epochs "${BASE_EPOCHS:-40}"
-ft=(--init-from "$work/kinect.pt" --epochs "${FT_EPOCHS:-15}")
+ft=(--init-from "$work/kinect.pt" --epochs "${FT_EPOCHS:-8}")
 train kinect+noisy-standard --sensors kinect,noisy-kinect "${ft[@]}"
 train kinect+noisy-learned-dg --sensors kinect,noisy-kinect --features d,g "${ft[@]}"
 train kinect+stereo-standard --sensors kinect,stereo-sgbm "${ft[@]}"
 train kinect+stereo-learned-d --sensors kinect,stereo-sgbm --features d "${ft[@]}"
 train kinect+stereo-learned-dg --sensors kinect,stereo-sgbm --features d,g "${ft[@]}"
 train kinect+stereo-learned-dgn --sensors kinect,stereo-sgbm --features d,g,n "${ft[@]}"
-train kinect+noisy-learned-dgc --sensors kinect,noisy-kinect --features d,g,count "${ft[@]}"
 
 # Evaluation on the test split: one line per (configuration, scene), then the means.
 tests=$(sed -n '/"test"/,/]/p' "$data/splits.json" | grep -o 'scene_[0-9]*')
@@ -43,7 +42,7 @@ for s in $tests; do
     [ -d "$out" ] || "$bin" fuse --dataset "$data/$s" --sensors "$sensors" --out "$out" -q
     row "input:$sensors" "$out" "$s"
   done
-  for m in kinect kinect+noisy-standard kinect+noisy-learned-dg kinect+noisy-learned-dgc \
+  for m in kinect kinect+noisy-standard kinect+noisy-learned-dg \
            kinect+stereo-standard kinect+stereo-learned-d kinect+stereo-learned-dg kinect+stereo-learned-dgn; do
     out="$work/eval/$m/$s"
     [ -d "$out" ] || "$bin" reconstruct --dataset "$data/$s" --model "$work/$m.pt" --out "$out" -q

@@ -30,7 +30,10 @@ semfuse_module_tests(mesh semfuse_mesh semfuse_io)
 semfuse_module_tests(viz semfuse_viz)
 semfuse_module_tests(eval semfuse_eval)
 semfuse_module_tests(sim semfuse_sim ${OpenCV_LIBS})
-semfuse_module_tests(nn semfuse_nn ${TORCH_LIBRARIES})
+semfuse_module_tests(nn semfuse_nn semfuse_io semfuse_eval semfuse_fusion ${TORCH_LIBRARIES})
+if(TARGET nn_tests)
+  add_dependencies(nn_tests semfuse)  # the trainer tests generate scenes with the CLI
+endif()
 # End-to-end tests drive the semfuse binary.
 semfuse_module_tests(apps semfuse_io semfuse_mesh semfuse_eval semfuse_sim)
 if(TARGET apps_tests)

@@ -1,0 +1,218 @@
+// Tests of the model facade: checkpoints, compatibility errors, sensor combination, the loss,
+// confidences at the start, and whole-scene inference (issues 4 and 5).
+#include "nn/internal/model_impl.h"
+#include "nn/internal/training_step.h"
+#include "nn/reconstruction_model.h"
+
+#include "common/test_data.h"
+#include "core/error.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+namespace semfuse::nn {
+namespace {
+
+const std::vector<std::string> kClasses = {"wall", "floor", "chair"};  // K = 4
+
+ModelConfig config(SensorFusion fusion, std::vector<std::string> sensors, int iterations = 4) {
+  ModelConfig c;
+  c.classes = kClasses;
+  c.fusion = fusion;
+  c.sensors = std::move(sensors);
+  c.features = FeatureSelection::parse("d,g,n");
+  c.levels = 2;
+  c.iterations = iterations;
+  return c;
+}
+
+/// A scene with a random data term and features on ~half the voxels of every sensor.
+SceneVolumes randomScene(const std::vector<std::string>& sensors, Eigen::Vector3i dims, uint32_t seed) {
+  SceneVolumes s;
+  s.grid.dims = dims;
+  s.grid.voxel_size_m = 0.05;
+  s.classes = kClasses;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  const size_t n = static_cast<size_t>(s.grid.numVoxels());
+  for (const auto& name : sensors) {
+    SensorVolumes v;
+    v.name = name;
+    v.count.assign(n, 0.f);
+    v.data_term.assign(n * 4, 0.f);
+    v.features.assign(n * core::kNumFeatures, 0.f);
+    for (size_t i = 0; i < n; ++i) {
+      if (rng() % 2) continue;
+      v.count[i] = 1 + rng() % 5;
+      for (int l = 0; l < 4; ++l) v.data_term[i * 4 + l] = u(rng);
+      for (int f = 0; f < core::kNumFeatures; ++f) v.features[i * core::kNumFeatures + f] = 3 * u(rng);
+    }
+    s.sensors.push_back(std::move(v));
+  }
+  return s;
+}
+
+TEST(ReconstructionModel, CheckpointRoundTripKeepsConfigAndOutputs) {
+  test::TempDir dir;
+  ReconstructionModel a = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}), 3);
+  const SceneVolumes scene = randomScene({"k", "s"}, {12, 10, 8}, 1);
+  const std::string path = (dir / "m.pt").string();
+  a.save(path, {{"seed", 3}});
+  ReconstructionModel b = ReconstructionModel::load(path);
+  EXPECT_EQ(toJson(a.config()), toJson(b.config()));
+  EXPECT_EQ(b.training()["seed"], 3);
+  EXPECT_EQ(a.numParameters(), b.numParameters());
+  const Reconstruction ra = a.reconstruct(scene), rb = b.reconstruct(scene);
+  ASSERT_EQ(ra.probabilities.size(), rb.probabilities.size());
+  for (size_t i = 0; i < ra.probabilities.size(); ++i) ASSERT_EQ(ra.probabilities[i], rb.probabilities[i]);
+  // Nothing but the checkpoint is left in the directory (written via a temporary + rename).
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+}
+
+TEST(ReconstructionModel, BadCheckpointsAreModelErrorsNamingTheFile) {
+  test::TempDir dir;
+  const std::string missing = (dir / "none.pt").string();
+  try {
+    ReconstructionModel::load(missing);
+    FAIL();
+  } catch (const core::ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find(missing), std::string::npos);
+  }
+  const std::string garbage = (dir / "garbage.pt").string();
+  std::ofstream(garbage) << "not a model";
+  EXPECT_THROW(ReconstructionModel::load(garbage), core::ModelError);
+  // A valid torch archive that is not a semfuse model.
+  const std::string other = (dir / "other.pt").string();
+  torch::serialize::OutputArchive archive;
+  archive.write("x", torch::ones({2}));
+  archive.save_to(other);
+  EXPECT_THROW(ReconstructionModel::load(other), core::ModelError);
+  // Writing into a missing directory fails up front, leaving nothing behind.
+  const ReconstructionModel m = ReconstructionModel::create(config(SensorFusion::kStandard, {"k"}), 0);
+  EXPECT_THROW(m.save((dir / "no/such/dir/m.pt").string()), core::IoError);
+}
+
+TEST(ReconstructionModel, RejectsScenesThatDoNotMatchTheModel) {
+  ReconstructionModel m = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}), 0);
+  SceneVolumes scene = randomScene({"k", "s"}, {8, 8, 8}, 2);
+  EXPECT_NO_THROW(m.checkCompatible(scene, "scene"));
+
+  SceneVolumes other_k = scene;
+  other_k.classes.push_back("sofa");
+  EXPECT_THROW(m.checkCompatible(other_k, "scene"), core::ModelError);
+  SceneVolumes renamed = scene;
+  renamed.classes[1] = "ceiling";
+  EXPECT_THROW(m.checkCompatible(renamed, "scene"), core::ModelError);
+  SceneVolumes missing = randomScene({"k"}, {8, 8, 8}, 2);
+  try {
+    m.checkCompatible(missing, "dataset 'x'");
+    FAIL();
+  } catch (const core::ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("lacks sensor 's'"), std::string::npos) << e.what();
+  }
+  SceneVolumes no_features = scene;
+  no_features.sensors[1].features.clear();
+  EXPECT_THROW(m.checkCompatible(no_features, "scene"), core::ModelError);
+  EXPECT_THROW(m.useSensors({"k", "t"}), core::ModelError);
+  EXPECT_NO_THROW(m.useSensors({"s", "k"}));  // same set, any order
+
+  // A standard model averages whatever sensors it is given.
+  ReconstructionModel st = ReconstructionModel::create(config(SensorFusion::kStandard, {"k"}), 0);
+  EXPECT_THROW(st.checkCompatible(randomScene({"t"}, {8, 8, 8}, 3), "scene"), core::ModelError);
+  st.useSensors({"t"});
+  EXPECT_NO_THROW(st.checkCompatible(randomScene({"t"}, {8, 8, 8}, 3), "scene"));
+}
+
+TEST(SemanticFusionNet, StandardFusionIsTheMeanOverObservingSensors) {
+  internal::SemanticFusionNet net(config(SensorFusion::kStandard, {"a", "b"}));
+  internal::SensorTensors a, b;
+  // Voxel 0 seen by both, voxel 1 by a only, voxel 2 by nobody.
+  a.data_term = torch::tensor({1.f, -1.f, 0.f}).view({1, 1, 1, 1, 3}).repeat({1, 4, 1, 1, 1});
+  a.count = torch::tensor({2.f, 1.f, 0.f}).view({1, 1, 1, 1, 3});
+  b.data_term = torch::tensor({3.f, 0.f, 0.f}).view({1, 1, 1, 1, 3}).repeat({1, 4, 1, 1, 1});
+  b.count = torch::tensor({5.f, 0.f, 0.f}).view({1, 1, 1, 1, 3});
+  const torch::Tensor f = net->fuse({a, b});
+  EXPECT_FLOAT_EQ(f[0][2][0][0][0].item<float>(), 2.f);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][1].item<float>(), -1.f);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
+}
+
+TEST(SemanticFusionNet, ConfidencesStartNearOneOnObservedVoxelsAndStayNonNegative) {
+  const ModelConfig c = config(SensorFusion::kLearned, {"k", "s"});
+  ReconstructionModel m = ReconstructionModel::create(c, 5);
+  const SceneVolumes scene = randomScene({"k", "s"}, {16, 12, 8}, 4);
+  const Reconstruction r = m.reconstruct(scene);
+  ASSERT_EQ(r.confidences.size(), 2u);
+  for (size_t s = 0; s < 2; ++s)
+    for (size_t v = 0; v < r.confidences[s].size(); ++v) {
+      if (scene.sensors[s].count[v] > 0) {
+        ASSERT_NEAR(r.confidences[s][v], 1.0, 0.02);
+      } else {
+        ASSERT_EQ(r.confidences[s][v], 0.f);  // unobserved: not evaluated
+      }
+    }
+  // With large random weights some confidences would go negative before the final ReLU.
+  internal::SemanticFusionNet net(c);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : net->confidenceNet(0)->parameters()) p.normal_(0, 1);
+  }
+  internal::SensorTensors t;
+  t.features = torch::randn({1, 13, 4, 4, 4});
+  t.count = torch::ones({1, 1, 4, 4, 4});
+  t.data_term = torch::zeros({1, 4, 4, 4, 4});
+  const torch::Tensor conf = net->confidence(0, t);
+  EXPECT_GE(conf.min().item<float>(), 0.f);
+  EXPECT_GT(conf.max().item<float>(), 0.f);
+}
+
+TEST(Loss, CrossEntropySeparatelyOverOccupiedAndFreeVoxelsUnknownExcluded) {
+  // K = 2 (class 0, free 1): an occupied voxel with p0 = σ(2), a free one with p1 = σ(−1),
+  // and an unknown one that would dominate the loss if it were counted.
+  torch::Tensor l = torch::zeros({1, 2, 1, 1, 3});
+  l[0][0][0][0][0] = 2.0; l[0][1][0][0][0] = 0.0;   // occupied voxel
+  l[0][0][0][0][1] = 0.0; l[0][1][0][0][1] = -1.0;  // free voxel
+  l[0][0][0][0][2] = 50.0; l[0][1][0][0][2] = -50.0;  // unknown: would dominate if counted
+  const torch::Tensor gt = torch::tensor({0, 1, -1}, torch::kInt64).view({1, 1, 1, 3});
+  StepLosses parts;
+  const double loss = internal::semanticLoss(l, gt, 1, 1.5, &parts).item<double>();
+  const double ls = std::log(1 + std::exp(-2.0));  // −log σ(2)
+  const double lf = std::log(1 + std::exp(1.0));   // −log σ(−1)
+  EXPECT_NEAR(parts.semantic, ls, 1e-6);
+  EXPECT_NEAR(parts.free, lf, 1e-6);
+  EXPECT_NEAR(loss, ls + 1.5 * lf, 1e-6);
+}
+
+TEST(ReconstructionModel, TiledInferenceCoversEveryVoxelLikeUntiled) {
+  // An untrained model couples voxels only weakly; this checks the tile bookkeeping (every voxel
+  // written once, from the tile that owns it) on an awkward size. Agreement of a trained model
+  // against the margin is tested in trainer_test and measured in bench_nn --margin-curve.
+  ReconstructionModel m = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}, 6), 7);
+  const SceneVolumes scene = randomScene({"k", "s"}, {37, 29, 11}, 9);
+  const Reconstruction whole = m.reconstruct(scene);
+  ReconstructOptions o;
+  o.tile_voxels = 8;
+  o.margin_voxels = 6;
+  const Reconstruction tiled = m.reconstruct(scene, o);
+  EXPECT_EQ(whole.tiles, 1);
+  EXPECT_EQ(tiled.tiles, 5 * 4);
+  EXPECT_EQ(tiled.margin_voxels, 6);
+  size_t same = 0;
+  for (size_t v = 0; v < whole.labels.labels.size(); ++v) same += whole.labels.labels[v] == tiled.labels.labels[v];
+  EXPECT_GE(double(same) / whole.labels.labels.size(), 0.999);
+  for (size_t s = 0; s < 2; ++s)
+    for (size_t v = 0; v < whole.confidences[s].size(); ++v)
+      ASSERT_NEAR(whole.confidences[s][v], tiled.confidences[s][v], 1e-5);  // per-voxel MLP
+  // A memory budget too small for the whole scene picks tiles by itself.
+  ReconstructOptions budget;
+  budget.memory_budget_bytes = m.inferenceBytesPerVoxel() * 37 * 29 * 12 / 2;
+  budget.margin_voxels = 4;
+  EXPECT_GT(m.reconstruct(scene, budget).tiles, 1);
+}
+
+}  // namespace
+}  // namespace semfuse::nn

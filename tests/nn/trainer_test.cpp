@@ -1,0 +1,202 @@
+// End-to-end tests of training on a generated scene: overfitting, exact resume, tiled inference
+// of a trained model, and learned confidences finding the simulated outliers (issues 4 and 5).
+#include "nn/reconstruction_model.h"
+#include "nn/trainer.h"
+
+#include "common/test_data.h"
+#include "core/error.h"
+#include "eval/metrics.h"
+#include "fusion/dataset_fusion.h"
+#include "io/dataset_reader.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <numeric>
+
+namespace semfuse::nn {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// One small generated room (10 cm voxels) with a clean and an outlier-corrupted Kinect.
+class TrainerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const auto r = test::runCommand(test::cliPath() +
+                                    " simulate --scenes 1 --seed 5 --frames 40 --width 160 --height 120"
+                                    " --sensors kinect,noisy-kinect --voxel-size 0.1 --split 1,0,0 -q --out " +
+                                    (dir_->path() / "data").string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static std::string data() { return (dir_->path() / "data").string(); }
+  static std::string scene() { return data() + "/scene_0000"; }
+
+  static TrainingOptions options(std::vector<std::string> sensors, int epochs) {
+    TrainingOptions o;
+    o.data_dir = data();
+    o.sensors = std::move(sensors);
+    o.iterations = 10;
+    o.epochs = epochs;
+    o.crops_per_scene = 4;
+    o.learning_rate = 3e-3;
+    o.seed = 11;
+    o.validate_every = 0;
+    return o;
+  }
+
+  static eval::VolumeMetrics evaluate(const ReconstructionModel& model, const SceneVolumes& volumes,
+                                      const ReconstructOptions& ro = {}) {
+    const Reconstruction r = model.reconstruct(volumes, ro);
+    return eval::evaluateVolumes(r.labels, *volumes.ground_truth, volumes.classes);
+  }
+
+  static SceneVolumes fused(const std::vector<std::string>& sensors, bool features) {
+    SceneFusionSettings s;
+    s.voxel_size_m = 0.1;
+    s.features = features;
+    return fuseScene(io::openDataset(scene()), sensors, s);
+  }
+
+  static test::TempDir* dir_;
+};
+test::TempDir* TrainerTest::dir_ = nullptr;
+
+TEST_F(TrainerTest, OverfitsOneSmallSceneAndTiledInferenceAgreesAtTheDefaultMargin) {
+  Trainer trainer(options({"kinect"}, 60));
+  trainer.run((dir_->path() / "overfit.pt").string());
+  const SceneVolumes volumes = fused({"kinect"}, false);
+  const eval::VolumeMetrics m = evaluate(trainer.model(), volumes);
+  std::printf("overfit: SA %.4f FA %.4f TP %.4f, final loss %.4f\n", m.semantic_accuracy, m.free_accuracy,
+              m.completion_tp_rate, trainer.log().back().mean.loss);
+  EXPECT_GE(m.semantic_accuracy, 0.95);
+  EXPECT_LT(trainer.log().back().mean.loss, trainer.log().front().mean.loss);
+
+  // Tiles of 16 voxels with the default margin label (almost) every voxel as untiled inference.
+  const Reconstruction whole = trainer.model().reconstruct(volumes);
+  ReconstructOptions ro;
+  ro.tile_voxels = 16;
+  const Reconstruction tiled = trainer.model().reconstruct(volumes, ro);
+  ASSERT_GT(tiled.tiles, 4);
+  size_t same = 0;
+  for (size_t v = 0; v < whole.labels.labels.size(); ++v) same += whole.labels.labels[v] == tiled.labels.labels[v];
+  const double agreement = double(same) / double(whole.labels.labels.size());
+  std::printf("tiled (%d tiles, margin %d): %.5f of labels identical\n", tiled.tiles, tiled.margin_voxels, agreement);
+  EXPECT_GE(agreement, 0.999);
+}
+
+TEST_F(TrainerTest, ResumeEndsWhereAnUninterruptedRunEnds) {
+  TrainingOptions o = options({"kinect"}, 3);
+  o.iterations = 3;
+  o.crops_per_scene = 2;
+  o.batch = 2;
+  const std::string full = (dir_->path() / "full.pt").string(), part = (dir_->path() / "part.pt").string();
+  Trainer a(o);
+  a.run(full);
+
+  o.epochs = 1;
+  Trainer b(o);
+  b.run(part);  // "killed" after its first checkpoint
+  Trainer c = Trainer::resume(part, 3);
+  EXPECT_EQ(c.epochsDone(), 1);
+  c.run(part);
+  ASSERT_EQ(a.log().size(), 3u);
+  ASSERT_EQ(c.log().size(), 3u);
+  for (size_t e = 0; e < 3; ++e) EXPECT_DOUBLE_EQ(a.log()[e].mean.loss, c.log()[e].mean.loss) << "epoch " << e + 1;
+  const SceneVolumes volumes = fused({"kinect"}, false);
+  const Reconstruction ra = ReconstructionModel::load(full).reconstruct(volumes);
+  const Reconstruction rc = ReconstructionModel::load(part).reconstruct(volumes);
+  for (size_t i = 0; i < ra.probabilities.size(); ++i) ASSERT_EQ(ra.probabilities[i], rc.probabilities[i]);
+  EXPECT_TRUE(fs::exists(part + ".log.csv"));
+  EXPECT_EQ(ReconstructionModel::load(part).training()["seed"], 11);
+}
+
+TEST_F(TrainerTest, UnknownSensorOrMissingDataAreClearErrors) {
+  try {
+    Trainer t(options({"kinect", "lidar"}, 1));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("lidar"), std::string::npos) << e.what();
+  }
+  TrainingOptions o = options({"kinect"}, 1);
+  o.data_dir = (dir_->path() / "nothing").string();
+  EXPECT_THROW(Trainer t(o), core::IoError);
+}
+
+/// Area under the ROC curve of `score` for the positives (Mann–Whitney, ties count half).
+double rocAuc(const std::vector<float>& score, const std::vector<uint8_t>& positive) {
+  std::vector<size_t> order(score.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return score[a] < score[b]; });
+  double rank_sum = 0, pos = 0;
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    while (j < order.size() && score[order[j]] == score[order[i]]) ++j;
+    const double mid_rank = 0.5 * (i + 1 + j);
+    for (size_t k = i; k < j; ++k)
+      if (positive[order[k]]) rank_sum += mid_rank, ++pos;
+    i = j;
+  }
+  const double neg = score.size() - pos;
+  return (rank_sum - pos * (pos + 1) / 2) / (pos * neg);
+}
+
+TEST_F(TrainerTest, LearnedConfidenceIsLowAtTheCorruptedSensorsOutlierVoxels) {
+  TrainingOptions o = options({"kinect", "noisy-kinect"}, 15);
+  o.fusion = SensorFusion::kLearned;
+  o.features = FeatureSelection::parse("d,g");
+  Trainer trainer(o);
+  trainer.run((dir_->path() / "confidence.pt").string());
+  const SceneVolumes volumes = fused({"kinect", "noisy-kinect"}, true);
+  const Reconstruction r = trainer.model().reconstruct(volumes);
+
+  // Outlier voxels: inside the band of the noisy sensor's outlier pixels more often than of
+  // its good pixels (the simulator's per-frame outlier masks say which pixels are which).
+  core::Dataset ds = io::openDataset(scene());
+  const core::SensorStream& noisy = ds.sensor("noisy-kinect");
+  auto masked = [&](const std::string& name, bool keep_outliers) {
+    core::SensorInfo info = noisy.info();
+    info.name = name;
+    std::vector<double> times;
+    std::vector<core::RigidTransform> poses;
+    for (size_t i = 0; i < noisy.size(); ++i) times.push_back(noisy.timestamp(i)), poses.push_back(noisy.pose(i));
+    return core::SensorStream(info, times, poses, [&noisy, keep_outliers](size_t i) {
+      core::Frame f = noisy.load(i);
+      for (size_t p = 0; p < f.depth_m.size(); ++p)
+        if ((f.outlier_mask.data()[p] != 0) != keep_outliers) f.depth_m.data()[p] = 0.f;
+      return f;
+    });
+  };
+  ds.sensors.push_back(masked("outliers", true));
+  ds.sensors.push_back(masked("inliers", false));
+  fusion::DatasetFusionOptions fo;
+  fo.sensors = {"outliers", "inliers"};
+  fo.grid = volumes.grid;
+  const fusion::DatasetFusion split = fusion::fuseDataset(ds, fo);
+  const auto& w_out = split.fuser->tsdf(0).weight;
+  const auto& w_in = split.fuser->tsdf(1).weight;
+
+  const auto& count = volumes.sensors[1].count;
+  std::vector<float> score;
+  std::vector<uint8_t> is_outlier;
+  for (size_t v = 0; v < count.size(); ++v) {
+    if (count[v] == 0) continue;
+    score.push_back(-r.confidences[1][v]);  // low confidence = predicted outlier
+    is_outlier.push_back(w_out[v] > w_in[v]);
+  }
+  const size_t positives = std::count(is_outlier.begin(), is_outlier.end(), 1);
+  ASSERT_GT(positives, 50u);
+  const double auc = rocAuc(score, is_outlier);
+  std::printf("confidence ROC AUC %.4f over %zu observed voxels (%zu outlier voxels)\n", auc, score.size(), positives);
+  EXPECT_GE(auc, 0.8);
+}
+
+}  // namespace
+}  // namespace semfuse::nn
