@@ -71,8 +71,24 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
 
   nn::ReconstructionModel model = nn::ReconstructionModel::load(a.model);
   const nn::ModelConfig& config = model.config();
-  if (!a.sensors.empty()) model.useSensors(a.sensors);
   const core::Dataset dataset = openDatasetArg(a.dataset, a.format);
+  if (!a.sensors.empty()) {
+    model.useSensors(a.sensors);
+  } else if (config.fusion == nn::SensorFusion::kStandard) {
+    // The uniform mean has no per-sensor weights: a standard model applies to any sensors. If the
+    // dataset has none of the model's, average all of its sensors (and say so).
+    bool any = false;
+    for (const auto& s : config.sensors)
+      for (const auto& d : dataset.sensors) any |= d.info().name == s;
+    if (!any) {
+      std::vector<std::string> all;
+      for (const auto& d : dataset.sensors) all.push_back(d.info().name);
+      if (!a.quiet)
+        std::fprintf(stderr, "note: the dataset has none of the model's sensors; averaging all %zu of its sensors\n",
+                     all.size());
+      model.useSensors(all);
+    }
+  }
   if (!a.quiet)
     std::fprintf(stderr, "semfuse reconstruct: %s with %s (%s fusion, sensors ", dataset.root.c_str(),
                  a.model.c_str(), nn::toString(config.fusion).c_str());

@@ -130,6 +130,38 @@ TEST_F(TrainerTest, UnknownSensorOrMissingDataAreClearErrors) {
   EXPECT_THROW(Trainer t(o), core::IoError);
 }
 
+TEST_F(TrainerTest, SensorWithoutFramesIsUnobservedAndItsConfidenceUnused) {
+  core::Dataset ds = io::openDataset(scene());
+  core::SensorInfo info = ds.sensor("kinect").info();
+  info.name = "broken";
+  ds.sensors.push_back(core::SensorStream(info, {}, {}, [](size_t) -> core::Frame {
+    throw std::logic_error("a sensor without frames is never loaded");
+  }));
+  SceneFusionSettings settings;
+  settings.voxel_size_m = 0.1;
+  settings.features = true;
+  const SceneVolumes with_broken = fuseScene(ds, {"kinect", "broken"}, settings);
+  const auto& broken = with_broken.sensors[1];
+  EXPECT_TRUE(std::all_of(broken.count.begin(), broken.count.end(), [](float c) { return c == 0; }));
+  EXPECT_TRUE(std::all_of(broken.data_term.begin(), broken.data_term.end(), [](float f) { return f == 0; }));
+
+  // A learned model for (kinect, broken): the broken sensor's confidence network is never
+  // evaluated (c = 0 everywhere), so even garbage features of it change nothing.
+  ModelConfig c;
+  c.classes = with_broken.classes;
+  c.fusion = SensorFusion::kLearned;
+  c.sensors = {"kinect", "broken"};
+  c.iterations = 3;
+  const ReconstructionModel model = ReconstructionModel::create(c, 1);
+  const Reconstruction r = model.reconstruct(with_broken);
+  EXPECT_TRUE(std::all_of(r.confidences[1].begin(), r.confidences[1].end(), [](float x) { return x == 0; }));
+  SceneVolumes garbage = with_broken;
+  for (size_t i = 0; i < garbage.sensors[1].features.size(); ++i) garbage.sensors[1].features[i] = float(i % 7) - 3;
+  EXPECT_EQ(model.reconstruct(garbage).probabilities, r.probabilities);
+  // Every named sensor without frames: nothing to reconstruct from.
+  EXPECT_THROW(fuseScene(ds, {"broken"}, settings), std::invalid_argument);
+}
+
 /// Area under the ROC curve of `score` for the positives (Mann–Whitney, ties count half).
 double rocAuc(const std::vector<float>& score, const std::vector<uint8_t>& positive) {
   std::vector<size_t> order(score.size());

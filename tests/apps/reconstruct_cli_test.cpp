@@ -1,0 +1,123 @@
+// End-to-end tests of `semfuse train` and `semfuse reconstruct`: outputs, the training log and
+// checkpoints, and clear errors for mismatched models and data.
+#include "common/test_data.h"
+#include "io/npz.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+namespace semfuse {
+namespace {
+
+namespace fs = std::filesystem;
+
+test::CommandResult cli(const std::string& args) { return test::runCommand(test::cliPath() + " " + args); }
+
+nlohmann::json readJson(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+/// One tiny generated room with a Kinect and a stereo pair, and a model trained for 2 epochs.
+class ReconstructCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    auto r = cli("simulate --scenes 1 --seed 9 --frames 20 --width 96 --height 72 --voxel-size 0.1"
+                 " --sensors kinect,stereo-sgbm --split 1,0,0 -q --out " + data());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    r = cli("train --data " + data() + " --sensors kinect,stereo-sgbm --features d,g,n --epochs 2"
+            " --iterations 3 --crop 16 --batch 2 --seed 4 -q --out " + model());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string data() { return (dir_->path() / "data").string(); }
+  static std::string scene() { return data() + "/scene_0000"; }
+  static std::string model() { return (dir_->path() / "model.pt").string(); }
+  static test::TempDir* dir_;
+};
+test::TempDir* ReconstructCli::dir_ = nullptr;
+
+TEST_F(ReconstructCli, TrainWritesCheckpointAndLogsWithTheSeed) {
+  ASSERT_TRUE(fs::exists(model()));
+  const nlohmann::json log = readJson(model() + ".log.json");
+  EXPECT_EQ(log["seed"], 4);
+  EXPECT_EQ(log["epochs_done"], 2);
+  EXPECT_EQ(log["log"].size(), 2u);
+  EXPECT_EQ(log["options"]["features"], "d,g,n");
+  std::ifstream csv(model() + ".log.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("epoch,steps,loss", 0), 0u);
+  // Starting over needs --force; resuming a finished run with more epochs continues it.
+  EXPECT_NE(cli("train --data " + data() + " --out " + model() + " -q").exit_code, 0);
+  const std::string copy = (dir_->path() / "copy.pt").string();
+  fs::copy_file(model(), copy);
+  const auto r = cli("train --resume --out " + copy + " --epochs 3 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(readJson(copy + ".log.json")["epochs_done"], 3);
+}
+
+TEST_F(ReconstructCli, ReconstructWritesLabelsProbabilitiesConfidencesMeshes) {
+  const fs::path out = dir_->path() / "rec";
+  const auto r = cli("reconstruct --dataset " + scene() + " --model " + model() + " -q --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto v = io::readNpz((out / "volumes.npz").string());
+  const auto dims = v.at("dims").as<int32_t>();
+  const int64_t n = int64_t(dims[0]) * dims[1] * dims[2];
+  EXPECT_EQ(v.at("labels").numElements(), n);
+  const auto p = v.at("probabilities").as<float>();
+  ASSERT_EQ(int64_t(p.size()), n * 12);
+  for (int64_t i = 0; i < n; i += 97) {
+    double sum = 0;
+    for (int k = 0; k < 12; ++k) sum += p[i * 12 + k];
+    ASSERT_NEAR(sum, 1.0, 1e-4);
+  }
+  EXPECT_EQ(v.at("confidence_kinect").numElements(), n);
+  EXPECT_EQ(v.at("confidence_stereo-sgbm").numElements(), n);
+  EXPECT_TRUE(fs::exists(out / "confidence_kinect.png"));
+  const nlohmann::json s = readJson(out / "summary.json");
+  EXPECT_EQ(s["seed"], 4);
+  EXPECT_EQ(s["sensors"].size(), 2u);
+  for (const auto& m : s["meshes"]) {
+    EXPECT_TRUE(m["watertight"].get<bool>()) << m["file"];
+    EXPECT_TRUE(fs::exists(out / m["file"].get<std::string>()));
+  }
+  const auto e = cli("eval --pred " + out.string() + " --gt " + scene());
+  EXPECT_EQ(e.exit_code, 0) << e.output;
+  EXPECT_TRUE(fs::exists(out / "metrics.json"));
+}
+
+TEST_F(ReconstructCli, MismatchedModelsAndDataAreClearErrorsWithoutOutput) {
+  const fs::path out = dir_->path() / "bad";
+  auto expect_error = [&](const std::string& args, const std::string& needle) {
+    const auto r = cli("reconstruct " + args + " --out " + out.string());
+    EXPECT_NE(r.exit_code, 0) << args;
+    EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  };
+  expect_error("--dataset " + scene() + " --model " + (dir_->path() / "missing.pt").string(), "missing.pt");
+  const fs::path garbage = dir_->path() / "garbage.pt";
+  std::ofstream(garbage) << "junk";
+  expect_error("--dataset " + scene() + " --model " + garbage.string(), "garbage.pt");
+  // The learned model has confidences for kinect and stereo-sgbm only.
+  expect_error("--dataset " + scene() + " --model " + model() + " --sensors kinect", "exactly the sensors");
+  // The built-in room has a 'perfect' sensor only.
+  expect_error("--dataset builtin:room --model " + model(), "lacks sensor 'kinect'");
+}
+
+TEST_F(ReconstructCli, ModelOfOtherClassesIsRejected) {
+  SEMFUSE_REQUIRE_DATA("7scenes-50");  // K = 2 (occupied/free) against the model's K = 12
+  const fs::path out = dir_->path() / "k";
+  const auto r = cli("reconstruct --dataset " + test::sharedData("7scenes-50").string() + " --model " +
+                     model() + " --out " + out.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("K = 2"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace semfuse
