@@ -1,18 +1,18 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds (Release) and runs the main job on an embedded default:
-# the 50 real 7-Scenes frames in ../shared/data when present, else the built-in analytic room.
-# Results go to out/demo (replaced on every run). Extra arguments are passed to `semfuse fuse`.
+# Installs what is missing, builds (Release) and runs the main job on an embedded default: a
+# generated room seen by a simulated Kinect, reconstructed by the shipped model
+# (models/default.pt), scored against its ground truth and rendered. Results go to out/demo
+# (replaced on every run); extra arguments are passed to `semfuse reconstruct`.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${SEMFUSE_BUILD_DIR:-$here/build}"
 "$here/scripts/setup.sh" --build-dir "$build_dir"
 semfuse="$build_dir/apps/semfuse/semfuse"
-data="$here/../shared/data/7scenes-50"
-if [ -d "$data" ]; then
-  args=(--dataset "$data" --voxel-size 0.02)
-else
-  echo "demo.sh: $data not found; fusing the built-in analytic room instead"
-  args=(--dataset builtin:room --voxel-size 0.05)
-fi
-"$semfuse" fuse "${args[@]}" --out "$here/out/demo" --force "$@"
-echo "demo.sh: results in $here/out/demo (summary.json, volumes.npz, mesh_*.ply)"
+scene="$here/out/demo-scene"
+# A held-out room (seed 2026 is not among the training rooms of the shipped model).
+"$semfuse" simulate --scenes 1 --seed 2026 --sensors kinect --frames 100 --split 0,0,1 \
+  --out "$scene" --force -q
+"$semfuse" reconstruct --dataset "$scene/scene_0000" --out "$here/out/demo" --force "$@"
+"$semfuse" eval --pred "$here/out/demo" --gt "$scene/scene_0000"
+"$semfuse" render --input "$here/out/demo" --cut-above 1.6 --out "$here/out/demo/classes.png"
+echo "demo.sh: results in $here/out/demo (summary.json, volumes.npz, mesh_*.ply, metrics.json, classes.png)"
