@@ -106,7 +106,7 @@ TEST_F(ReconstructCli, MismatchedModelsAndDataAreClearErrorsWithoutOutput) {
   // The learned model has confidences for kinect and stereo-sgbm only.
   expect_error("--dataset " + scene() + " --model " + model() + " --sensors kinect", "exactly the sensors");
   // The built-in room has a 'perfect' sensor only.
-  expect_error("--dataset builtin:room --model " + model(), "lacks sensor 'kinect'");
+  expect_error("--dataset builtin:room --model " + model(), "no sensor 'kinect'");
 }
 
 TEST_F(ReconstructCli, ModelOfOtherClassesIsRejected) {
