@@ -11,3 +11,6 @@ echo "== TSDF integration: semfuse vs Open3D ScalableTSDFVolume =="
 echo
 echo "== Simulator: 3 sensors x 100 frames at 320x240 =="
 "$build_dir/bench/bench_simulate" --frames 100 --repeats "${REPEATS:-3}"
+echo
+echo "== Reconstruction network: one training step (batch 4, K=12, 24^3, 3 levels x 50 iterations) =="
+"$build_dir/bench/bench_nn" --train-step --repeats "${REPEATS:-3}"

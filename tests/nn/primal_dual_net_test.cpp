@@ -2,10 +2,8 @@
 #include "nn/internal/primal_dual_net.h"
 
 #include <gtest/gtest.h>
-#include <sys/resource.h>
 #include <torch/torch.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -468,42 +466,6 @@ TEST(PrimalDualNet, VolumeTensorConversionFollowsTheGridLayout) {
   EXPECT_EQ(t[0][1][3][1][2].item<float>(), float(((2 + nx * (1 + ny * 3)) * K) + 1));
   EXPECT_EQ(tensorToVolume(t), v);
   EXPECT_THROW(volumeToTensor(v, nx, ny, nz, 3), std::invalid_argument);
-}
-
-// --- timing by hand (not a test): ./nn_tests --gtest_also_run_disabled_tests
-//     --gtest_filter='*DISABLED_Timing*'
-TEST(PrimalDualNet, DISABLED_TimingTrainingStep) {
-  torch::set_num_threads(2);
-  torch::manual_seed(0);
-  auto rss_mib = [] {
-    rusage r{};
-    getrusage(RUSAGE_SELF, &r);
-    return double(r.ru_maxrss) / 1024.0;
-  };
-  const double rss0 = rss_mib();
-  // SEMFUSE_PD_CHECKPOINT=n times the checkpointed variant (run it in its own process: the peak
-  // RSS is per process).
-  const char* seg_env = std::getenv("SEMFUSE_PD_CHECKPOINT");
-  const int64_t seg = seg_env ? std::atoll(seg_env) : 0;
-  PrimalDualNet net(PrimalDualNetOptions(12).checkpoint_segment(seg));
-  std::printf("checkpoint_segment %ld\n", long(seg));
-  const Tensor f = torch::randn({4, 12, 24, 24, 24});
-  const Tensor target = torch::randint(12, {4, 24, 24, 24}, torch::kLong);
-  for (int rep = 0; rep < 2; ++rep) {
-    net->zero_grad();
-    const auto t0 = std::chrono::steady_clock::now();
-    const Tensor p = net->forward(f);
-    const Tensor loss = crossEntropy(p, target);
-    const auto t1 = std::chrono::steady_clock::now();
-    loss.backward();
-    const auto t2 = std::chrono::steady_clock::now();
-    const double fwd = std::chrono::duration<double>(t1 - t0).count();
-    const double bwd = std::chrono::duration<double>(t2 - t1).count();
-    std::printf(
-        "batch 4 x K=12 x 24^3, 3 levels x 50 iterations, %d threads: forward %.2f s, "
-        "backward %.2f s, total %.2f s; peak RSS %.0f MiB (before the net %.0f MiB)\n",
-        torch::get_num_threads(), fwd, bwd, fwd + bwd, rss_mib(), rss0);
-  }
 }
 
 }  // namespace
