@@ -68,6 +68,9 @@ semfuse_module(eval PUBLIC_DEPS semfuse_core)
 semfuse_module(viz PUBLIC_DEPS semfuse_core)
 semfuse_module(nn PUBLIC_DEPS semfuse_core semfuse_fusion nlohmann_json::nlohmann_json
                PRIVATE_DEPS semfuse_io semfuse_eval ${TORCH_LIBRARIES})
+# The fused primal-dual kernels' square roots vectorise only without errno (their arguments are
+# ≥ 1, so errno could never be set).
+set_source_files_properties(src/nn/internal/fused_primal_dual.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 add_subdirectory(apps/semfuse)
 

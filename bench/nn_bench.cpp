@@ -8,6 +8,10 @@
 //   bench_nn --margin-curve MODEL DATASET_DIR [--tile 32] [--margins 0,4,8,12,16,24,32]
 //       untiled vs tiled inference of a trained model on a fused dataset: the fraction of labels
 //       equal to the untiled result per tile margin (the curve behind nn::kDefaultTileMargin).
+//   bench_nn --iteration [--voxels N | --dims X,Y,Z] [--repeats 5]
+//       one multi-level primal-dual iteration (3 levels, K = 12): the fused inference kernels
+//       (FusedPrimalDual, what reconstruct runs) against the operator-by-operator iteration
+//       (PrimalDualNetImpl::iterate, what training differentiates) on the same volume.
 //   bench_nn --conv [--conv-dim 48]
 //       the floor's conv3d throughput only, on [4, C, D³].
 // Common: --threads N (LibTorch intra-op threads, default 2), --conv-reps N (default 3).
@@ -19,7 +23,9 @@
 // The floor of --margin-curve is the untiled run. Everything outside the convolutions (the element-wise
 // primal-dual updates, the projection, pooling, up-sampling, softmax, copies) is above the floor.
 #include "core/palette.h"
+#include "core/memory.h"
 #include "io/dataset_reader.h"
+#include "nn/internal/fused_primal_dual.h"
 #include "nn/internal/semantic_fusion_net.h"
 #include "nn/internal/training_step.h"
 #include "nn/reconstruction_model.h"
@@ -36,6 +42,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -254,6 +261,65 @@ int trainStep(int repeats, int conv_reps) {
   return 0;
 }
 
+// --- --iteration -----------------------------------------------------------------------------
+
+int iteration(std::array<int, 3> dims, int repeats, int conv_reps) {
+  const nn::ModelConfig config = standardConfig();
+  const int64_t K = config.numLabels(), L = config.levels, m = config.levelMultiple();
+  const int64_t nz = ceilTo(dims[2], m), ny = ceilTo(dims[1], m), nx = ceilTo(dims[0], m);
+  std::printf("iteration: %ld x %ld x %ld = %.2f M voxels, K=%ld, %ld levels, %d threads, load %s\n",
+              long(nx), long(ny), long(nz), double(nx * ny * nz) / 1e6, long(K), long(L),
+              torch::get_num_threads(), loadAverage().c_str());
+  const ConvThroughput thr = measureThroughput(K, conv_reps, 4, 48);
+  torch::InferenceMode guard;
+  torch::manual_seed(0);
+  nn::internal::PrimalDualNet net(nn::internal::PrimalDualNetOptions(K).levels(L));
+  for (int64_t l = 0; l < L; ++l) {  // trained-like magnitudes, so that clip and projection act
+    net->level(l)->w1.normal_(0.0, 0.1);
+    if (net->level(l)->w2.defined()) net->level(l)->w2.normal_(0.0, 0.1);
+  }
+  const std::vector<torch::Tensor> f_tilde = net->encode(torch::rand({1, K, nz, ny, nx}) * 2 - 1);
+
+  auto timeIterations = [&](const std::function<void()>& one) {
+    one();  // warm-up: first touch of the temporaries, oneDNN primitives
+    std::vector<double> t;
+    for (int r = 0; r < repeats; ++r) {
+      const auto t0 = Clock::now();
+      one();
+      t.push_back(seconds(t0, Clock::now()));
+    }
+    return median(t);
+  };
+  double t_ops = 0, t_fused = 0, t_setup = 0;
+  {
+    nn::internal::PrimalDualState state = net->initialState(f_tilde);
+    t_ops = timeIterations([&] { net->iterate(state, f_tilde); });
+  }
+  const double rss_ops = peakRssGiB();
+  {
+    const auto t0 = Clock::now();
+    nn::internal::FusedPrimalDual fused(*net, f_tilde);
+    t_setup = seconds(t0, Clock::now());
+    t_fused = timeIterations([&] { fused.iterate(); });
+  }
+  const NetFlops one = forwardFlops(1, nz, ny, nx, K, L, 1);
+  NetFlops reg;
+  reg.reg2 = one.reg2;
+  const double floor = reg.floorSeconds(thr);
+  std::printf("operator iteration (median of %d)    %8.3f s\n", repeats, t_ops);
+  std::printf("fused iteration (median of %d)       %8.3f s   (setup %.3f s, once per solve)\n", repeats,
+              t_fused, t_setup);
+  std::printf("ratio operators / fused              %8.2fx\n", t_ops / t_fused);
+  std::printf("2^3 conv FLOP per iteration          %8.1f GFLOP\n", one.reg2 / 1e9);
+  std::printf("fused kernels' throughput            %8.1f GFLOP/s\n", one.reg2 / t_fused / 1e9);
+  std::printf("floor (2^3 conv FLOP / conv3d thr.)  %8.3f s   (%.1f GFLOP/s)\n", floor, reg.effectiveGflops(thr));
+  std::printf("ratio fused / floor                  %8.2fx\n", t_fused / floor);
+  std::printf("peak RSS                             %8.2f GiB  (%.2f GiB after the operator runs)\n",
+              peakRssGiB(), rss_ops);
+  std::printf("load average at the end: %s\n", loadAverage().c_str());
+  return 0;
+}
+
 // --- --inference -----------------------------------------------------------------------------
 
 /// Dims near `voxels` with the proportions of 320 × 240 × 196, multiples of 4.
@@ -432,6 +498,7 @@ void usage() {
                "       bench_nn --inference [--voxels N | --dims X,Y,Z] [--tile T] [--margin M] "
                "[--budget-gib G]\n"
                "       bench_nn --margin-curve MODEL DATASET_DIR [--tile T] [--margins 0,4,...]\n"
+               "       bench_nn --iteration [--voxels N | --dims X,Y,Z] [--repeats N]\n"
                "       bench_nn --conv [--conv-dim D]   (the floor's conv3d throughput only)\n"
                "common: [--threads N (2)] [--conv-reps N (3)]\n");
 }
@@ -440,6 +507,8 @@ void usage() {
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // long runs: show each line as it is printed
+  core::keepFreedMemory();                   // as the semfuse CLI does
+  if (std::getenv("FTZ")) torch::globalContext().setFlushDenormal(true);
   std::string mode, model_path, dataset_dir;
   int repeats = 3, threads = 2, conv_reps = 3, conv_dim = 48, tile = -1, margin = nn::kDefaultTileMargin;
   double voxels = 0, budget_gib = 0;
@@ -452,7 +521,7 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
         return argv[++i];
       };
-      if (a == "--train-step" || a == "--inference" || a == "--conv") {
+      if (a == "--train-step" || a == "--inference" || a == "--iteration" || a == "--conv") {
         mode = a;
       } else if (a == "--margin-curve") {
         mode = a;
@@ -497,6 +566,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (mode == "--train-step") return trainStep(repeats, conv_reps);
+    if (mode == "--iteration") {
+      if (voxels > 0) dims = boxDims(voxels);
+      return iteration(dims, repeats, conv_reps);
+    }
     if (mode == "--inference") {
       if (voxels > 0) dims = boxDims(voxels);
       return inference(dims, std::max(0, tile), margin, budget_gib, conv_reps);

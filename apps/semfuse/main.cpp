@@ -3,17 +3,14 @@
 #include "commands.h"
 
 #include "core/error.h"
+#include "core/memory.h"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
-#include <malloc.h>
 
 int main(int argc, char** argv) {
-  // Large volumes are allocated and freed per stage; keeping glibc from returning them to the
-  // kernel avoids repeated page faults on fresh memory (DEVELOPERS.md, performance habits).
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  semfuse::core::keepFreedMemory();
 
   CLI::App app{"semfuse " SEMFUSE_VERSION
                " — learned semantic multi-sensor depth map fusion.\n"

@@ -1,6 +1,7 @@
 #include "core/memory.h"
 
 #include <cstdio>
+#include <malloc.h>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -16,6 +17,11 @@ uint64_t availableMemoryBytes() {
     if (key == "MemAvailable:") return value_kb * 1024;
   }
   return 0;
+}
+
+void keepFreedMemory() {
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
 std::string formatBytes(uint64_t bytes) {

@@ -13,6 +13,12 @@ uint64_t availableMemoryBytes();
 /// (less a safety margin), so that a too-large grid fails up front instead of being killed.
 void checkAllocation(uint64_t bytes, const std::string& what);
 
+/// Keeps glibc from returning freed memory to the kernel (no mmap for large blocks, no trimming),
+/// so that the large volumes allocated and freed per stage reuse pages that are already mapped
+/// instead of page-faulting fresh ones (on this project's 2-core VM an allocating element-wise op
+/// on 4 MB costs ~10× more without it). Call once at start-up, before the first allocation.
+void keepFreedMemory();
+
 /// Human-readable size, e.g. "1.5 GiB".
 std::string formatBytes(uint64_t bytes);
 

@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "core/memory.h"
 #include "io/atomic_file.h"
+#include "nn/internal/fused_primal_dual.h"
 #include "nn/internal/model_impl.h"
 
 #include <algorithm>
@@ -284,13 +285,28 @@ Reconstruction ReconstructionModel::reconstruct(const SceneVolumes& scene,
       std::vector<torch::Tensor> conf;
       const torch::Tensor f = net.fuse(sensors, learned ? &conf : nullptr);
       auto& pd = *net.net();
-      const std::vector<torch::Tensor> f_tilde = pd.encode(f);
-      internal::PrimalDualState state = pd.initialState(f_tilde);
-      for (int64_t i = 0; i < c.iterations; ++i) {
-        pd.iterate(state, f_tilde);
-        if (options.progress) options.progress(++done, total);
+      torch::Tensor u0;
+      {
+        // The fused kernels run the same iteration as PrimalDualNetImpl::iterate (tested to
+        // float precision) several times faster on whole scenes; they hold only the state.
+        if (internal::FusedPrimalDual::supports(K)) {
+          internal::FusedPrimalDual solver(pd, pd.encode(f));  // f̃ is freed once copied
+          for (int64_t i = 0; i < c.iterations; ++i) {
+            solver.iterate();
+            if (options.progress) options.progress(++done, total);
+          }
+          u0 = solver.finestPrimal();
+        } else {
+          const std::vector<torch::Tensor> f_tilde = pd.encode(f);
+          internal::PrimalDualState state = pd.initialState(f_tilde);
+          for (int64_t i = 0; i < c.iterations; ++i) {
+            pd.iterate(state, f_tilde);
+            if (options.progress) options.progress(++done, total);
+          }
+          u0 = state.u[0];
+        }
       }
-      const torch::Tensor p = torch::softmax(pd.logits(state.u[0]), 1);
+      const torch::Tensor p = torch::softmax(pd.logits(u0), 1);
 
       // Copy the tile's core (inside the real scene) into the output, label fastest.
       const int64_t cy0 = y0 - rb[1], cx0 = x0 - rb[2];

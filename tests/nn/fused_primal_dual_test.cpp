@@ -1,0 +1,102 @@
+// The fused inference kernels against the operator-by-operator iteration (issue 4: inference speed).
+#include "nn/internal/fused_primal_dual.h"
+#include "nn/internal/primal_dual_net.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <stdexcept>
+#include <tuple>
+
+namespace semfuse::nn::internal {
+namespace {
+
+struct Case {
+  int64_t K, levels, d, h, w;
+  bool exact;
+};
+
+class FusedPrimalDualTest : public ::testing::TestWithParam<Case> {};
+
+// The fused solver runs the same iteration: every level's u, m and λ agree with
+// PrimalDualNetImpl::iterate after several iterations, with weights large enough that the
+// convolutions, the unit-ball projection (‖·‖ > 1 in many voxels), the clip and both cross-level
+// terms all act.
+TEST_P(FusedPrimalDualTest, MatchesTheOperatorIteration) {
+  const Case c = GetParam();
+  torch::manual_seed(3);
+  PrimalDualNet net(PrimalDualNetOptions(c.K).levels(c.levels).iterations(6).exact_adjoint(c.exact));
+  {
+    torch::NoGradGuard no_grad;
+    for (int64_t l = 0; l < c.levels; ++l) {
+      net->level(l)->w1.normal_(0.0, 0.4);
+      if (net->level(l)->w2.defined()) net->level(l)->w2.normal_(0.0, 0.4);
+    }
+  }
+  torch::InferenceMode inference;
+  const torch::Tensor f = torch::randn({1, c.K, c.d, c.h, c.w}) * 2.0;
+  // The float iteration's own rounding error, measured against the same iteration in double,
+  // is the tolerance: the fused kernels sum in another order, and with these large weights
+  // (στ‖K‖² > 1) rounding differences grow over the iterations.
+  PrimalDualNet exact(PrimalDualNetOptions(c.K).levels(c.levels).iterations(6).exact_adjoint(c.exact));
+  {
+    torch::NoGradGuard no_grad;
+    const auto src = net->parameters(), dst = exact->parameters();
+    for (size_t i = 0; i < src.size(); ++i) dst[i].set_data(src[i].to(torch::kFloat64));
+  }
+  const std::vector<torch::Tensor> f_tilde = net->encode(f);
+  std::vector<torch::Tensor> f_tilde64;
+  for (const auto& t : f_tilde) f_tilde64.push_back(t.to(torch::kFloat64));
+  PrimalDualState reference = net->initialState(f_tilde), reference64 = exact->initialState(f_tilde64);
+  FusedPrimalDual fused(*net, f_tilde);
+  for (int i = 0; i < 6; ++i) {
+    net->iterate(reference, f_tilde);
+    exact->iterate(reference64, f_tilde64);
+    fused.iterate();
+  }
+  int64_t projected = 0;
+  for (int64_t l = 0; l < c.levels; ++l) {
+    // Mean and max of |error| against double: the mean is the stable statistic; the max (one
+    // voxel near a clip or projection boundary) gets a wider factor.
+    auto errors = [](const torch::Tensor& a, const torch::Tensor& b) {
+      const torch::Tensor e = (a.to(torch::kFloat64) - b).abs();
+      return std::pair<double, double>{e.mean().item<double>(), e.max().item<double>()};
+    };
+    auto check = [&](const char* what, const torch::Tensor& fused_value, const torch::Tensor& float_value,
+                     const torch::Tensor& double_value) {
+      const auto [mean, max] = errors(fused_value, double_value);
+      const auto [floor_mean, floor_max] = errors(float_value, double_value);
+      std::printf("level %lld %-6s error vs double, fused / operators: mean %.2e / %.2e, max %.2e / %.2e\n",
+                  static_cast<long long>(l), what, mean, floor_mean, max, floor_max);
+      EXPECT_LE(mean, 3 * floor_mean + 1e-8) << what << " level " << l;
+      EXPECT_LE(max, 10 * floor_max + 1e-7) << what << " level " << l;
+    };
+    check("u", fused.primal(l), reference.u[l], reference64.u[l]);
+    check("m", fused.dual(l), reference.m[l], reference64.m[l]);
+    check("lambda", fused.multiplier(l), reference.lambda[l], reference64.lambda[l]);
+    const torch::Tensor m = reference.m[l].reshape({c.K, 3, -1});
+    projected += ((m * m).sum(1) > 0.999).sum().item<int64_t>();
+  }
+  // Not vacuous: the primal moved far from 1/K and the projection was active.
+  EXPECT_GT((reference.u[0] - 1.0 / double(c.K)).abs().max().item<double>(), 0.5);
+  EXPECT_GT(projected, 100);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Modes, FusedPrimalDualTest,
+    ::testing::Values(Case{12, 3, 8, 12, 20, false},  // the real K; rows of 20/10/5 voxels: tails
+                      Case{12, 3, 8, 12, 20, true},   // exact adjoint
+                      Case{5, 2, 6, 4, 14, false},    // other widths (3K = 15 → 16, K = 5 → 8)
+                      Case{3, 1, 5, 7, 9, false}));   // one level, odd sizes
+
+TEST(FusedPrimalDual, RejectsBatchesAndWrongLevels) {
+  PrimalDualNet net(PrimalDualNetOptions(4).levels(2).iterations(1));
+  torch::InferenceMode inference;
+  const auto f_tilde = net->encode(torch::zeros({2, 4, 4, 4, 4}));
+  EXPECT_THROW(FusedPrimalDual(*net, f_tilde), std::invalid_argument);
+  EXPECT_THROW(FusedPrimalDual(*net, {f_tilde[0].slice(0, 0, 1)}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace semfuse::nn::internal
