@@ -12,6 +12,10 @@
 //       one multi-level primal-dual iteration (3 levels, K = 12): the fused inference kernels
 //       (FusedPrimalDual, what reconstruct runs) against the operator-by-operator iteration
 //       (PrimalDualNetImpl::iterate, what training differentiates) on the same volume.
+//   bench_nn --confidence [--voxels N]
+//       the learned-fusion confidence networks (13 features → 100 → 50 → 20 → 10 → 1) on every
+//       observed voxel of one sensor: time per million observed voxels, against the MLP's FLOPs
+//       at the matrix-product throughput LibTorch reaches here (measured in the same run).
 //   bench_nn --conv [--conv-dim 48]
 //       the floor's conv3d throughput only, on [4, C, D³].
 // Common: --threads N (LibTorch intra-op threads, default 2), --conv-reps N (default 3).
@@ -320,6 +324,64 @@ int iteration(std::array<int, 3> dims, int repeats, int conv_reps) {
   return 0;
 }
 
+// --- --confidence ----------------------------------------------------------------------------
+
+int confidence(int64_t voxels, int repeats) {
+  nn::ModelConfig config = standardConfig();
+  config.fusion = nn::SensorFusion::kLearned;
+  config.features = nn::FeatureSelection::parse("d,g,n");
+  torch::InferenceMode guard;
+  torch::manual_seed(0);
+  nn::internal::SemanticFusionNet net(config);
+  const int64_t side = std::max<int64_t>(8, int64_t(std::lround(std::cbrt(double(voxels)))));
+  const int64_t K = config.numLabels();
+  nn::internal::SensorTensors sensor;
+  sensor.data_term = torch::rand({1, K, side, side, side});
+  sensor.features = torch::randn({1, 13, side, side, side});
+  sensor.count = (torch::rand({1, 1, side, side, side}) < 0.5).to(torch::kFloat32) * 3;  // half observed
+  const int64_t observed = (sensor.count > 0).sum().item<int64_t>();
+  std::printf("confidence: %ld^3 voxels, %.2f M observed, %d inputs, %d threads, load %s\n", long(side),
+              double(observed) / 1e6, config.features.numInputs(), torch::get_num_threads(), loadAverage().c_str());
+
+  // The floor's throughput: a large matrix product, as the MLP's layers are.
+  const torch::Tensor a = torch::randn({1 << 16, 128}), b = torch::randn({128, 128});
+  std::vector<double> tm;
+  for (int r = 0; r <= repeats; ++r) {
+    const auto t0 = Clock::now();
+    const torch::Tensor c = torch::mm(a, b);
+    if (r > 0) tm.push_back(seconds(t0, Clock::now()));
+  }
+  const double mm_gflops = 2.0 * double(1 << 16) * 128 * 128 / median(tm) / 1e9;
+  const std::vector<int64_t> widths = {config.features.numInputs(), 100, 50, 20, 10, 1};
+  double flop_per_voxel = 0;
+  for (size_t i = 0; i + 1 < widths.size(); ++i) flop_per_voxel += 2.0 * double(widths[i] * widths[i + 1]);
+
+  auto time = [&](const std::function<void()>& f) {
+    f();
+    std::vector<double> t;
+    for (int r = 0; r < repeats; ++r) {
+      const auto t0 = Clock::now();
+      f();
+      t.push_back(seconds(t0, Clock::now()));
+    }
+    return median(t);
+  };
+  const double t_all = time([&] { net->confidence(0, sensor); });
+  const torch::Tensor x = torch::randn({observed, int64_t(config.features.numInputs())});
+  const double t_mlp = time([&] { net->confidenceNet(0)->forward(x); });
+  const double per_m = 1e6 / double(observed), floor = flop_per_voxel * 1e6 / (mm_gflops * 1e9);
+  std::printf("matrix product throughput            %8.1f GFLOP/s ([65536 x 128] x [128 x 128])\n", mm_gflops);
+  std::printf("MLP FLOP per observed voxel          %8.0f\n", flop_per_voxel);
+  std::printf("MLP forward per M observed voxels    %8.1f ms\n", 1e3 * t_mlp * per_m);
+  std::printf("whole confidence() per M observed    %8.1f ms  (gather, standardise, MLP, scatter)\n",
+              1e3 * t_all * per_m);
+  std::printf("floor (MLP FLOP / mm throughput)     %8.1f ms per M observed voxels\n", 1e3 * floor);
+  std::printf("ratio MLP / floor                    %8.2fx\n", t_mlp * per_m / floor);
+  std::printf("ratio confidence() / floor           %8.2fx\n", t_all * per_m / floor);
+  std::printf("load average at the end: %s\n", loadAverage().c_str());
+  return 0;
+}
+
 // --- --inference -----------------------------------------------------------------------------
 
 /// Dims near `voxels` with the proportions of 320 × 240 × 196, multiples of 4.
@@ -499,6 +561,7 @@ void usage() {
                "[--budget-gib G]\n"
                "       bench_nn --margin-curve MODEL DATASET_DIR [--tile T] [--margins 0,4,...]\n"
                "       bench_nn --iteration [--voxels N | --dims X,Y,Z] [--repeats N]\n"
+               "       bench_nn --confidence [--voxels N]\n"
                "       bench_nn --conv [--conv-dim D]   (the floor's conv3d throughput only)\n"
                "common: [--threads N (2)] [--conv-reps N (3)]\n");
 }
@@ -508,7 +571,6 @@ void usage() {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // long runs: show each line as it is printed
   core::keepFreedMemory();                   // as the semfuse CLI does
-  if (std::getenv("FTZ")) torch::globalContext().setFlushDenormal(true);
   std::string mode, model_path, dataset_dir;
   int repeats = 3, threads = 2, conv_reps = 3, conv_dim = 48, tile = -1, margin = nn::kDefaultTileMargin;
   double voxels = 0, budget_gib = 0;
@@ -521,7 +583,8 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
         return argv[++i];
       };
-      if (a == "--train-step" || a == "--inference" || a == "--iteration" || a == "--conv") {
+      if (a == "--train-step" || a == "--inference" || a == "--iteration" || a == "--confidence" ||
+          a == "--conv") {
         mode = a;
       } else if (a == "--margin-curve") {
         mode = a;
@@ -566,6 +629,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (mode == "--train-step") return trainStep(repeats, conv_reps);
+    if (mode == "--confidence") return confidence(voxels > 0 ? int64_t(voxels) : int64_t(4e6), repeats);
     if (mode == "--iteration") {
       if (voxels > 0) dims = boxDims(voxels);
       return iteration(dims, repeats, conv_reps);

@@ -106,6 +106,7 @@ uninterrupted run would. See docs/model.md.
 Examples:
   semfuse simulate --scenes 12 --sensors kinect,stereo-sgbm --out sim
   semfuse train --data sim --sensors kinect --out kinect.pt --epochs 200 --lr 1e-3
+  semfuse train --data sim --out kinect.pt --epochs 300 --lr 3e-3 --lr-decay-every 200
   semfuse train --data sim --sensors kinect,stereo-sgbm --features d,g,n --init-from kinect.pt --out ks.pt
   semfuse train --resume --out ks.pt --epochs 400)");
   auto& o = args->options;
@@ -123,6 +124,8 @@ Examples:
   cmd->add_option("--levels", o.levels, "Multigrid levels L")->check(CLI::Range(1, 6))->capture_default_str();
   cmd->add_option("--iterations", o.iterations, "Unrolled iterations N")->check(CLI::Range(0, 10000))->capture_default_str();
   cmd->add_option("--lr", o.learning_rate, "Adam learning rate")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--lr-decay-every", o.lr_decay_every, "Epochs between learning-rate decays (0: constant)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--lr-decay", o.lr_decay, "Factor of each learning-rate decay")->check(CLI::Range(1e-6, 1.0))->capture_default_str();
   cmd->add_option("--free-weight", o.free_weight, "Weight of the free-space loss")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--seed,-s", o.seed, "Seed of initialisation and crops")->capture_default_str();
   cmd->add_option("--validate-every", o.validate_every, "Epochs between validations (0: never)")->capture_default_str();

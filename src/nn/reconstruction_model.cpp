@@ -219,9 +219,14 @@ uint64_t ReconstructionModel::inferenceBytesPerVoxel() const {
   const ModelConfig& c = config();
   const uint64_t K = static_cast<uint64_t>(c.numLabels());
   const uint64_t S = c.sensors.size();
-  // Finest level: f̃, u, ū, u_prev, λ, the 3K dual and the temporaries of one iteration (~20 K
-  // floats), coarser levels 1/8 each; plus every sensor's input channels.
-  return 4 * (24 * K * 8 / 7 + S * (K + 14 + 1));
+  // Every sensor's input channels (data term, features, count), plus: with the fused kernels
+  // (K ≤ 32), the solver's state (u, ū, λ, the 3K dual, f̃: ~6 K floats, coarser levels 1/8
+  // each) or the encoder's and decoder's 5³ convolution temporaries, whichever is larger, the
+  // fused data term and the output probabilities — 12 K floats bound the measured peak (8.8 GiB
+  // for 15 M voxels and K = 12 is 11.5 K + 27 floats per voxel, docs/benchmarks.md); without
+  // them, the operator-by-operator iteration's temporaries (~20 K floats) on every level.
+  const uint64_t network = internal::FusedPrimalDual::supports(static_cast<int64_t>(K)) ? 12 * K : 24 * K * 8 / 7;
+  return 4 * (network + S * (K + 14 + 1));
 }
 
 Reconstruction ReconstructionModel::reconstruct(const SceneVolumes& scene,

@@ -84,6 +84,11 @@ void padToAtLeast(SceneTensors& s, int64_t size) {
 
 }  // namespace
 
+double TrainingOptions::learningRateAt(int epoch) const {
+  if (lr_decay_every <= 0) return learning_rate;
+  return learning_rate * std::pow(lr_decay, (std::max(epoch, 1) - 1) / lr_decay_every);
+}
+
 nlohmann::json toJson(const TrainingOptions& o) {
   return {{"data_dir", o.data_dir},       {"cache_dir", o.cache_dir},
           {"sensors", o.sensors},         {"fusion", toString(o.fusion)},
@@ -92,6 +97,7 @@ nlohmann::json toJson(const TrainingOptions& o) {
           {"epochs", o.epochs},           {"crops_per_scene", o.crops_per_scene},
           {"batch", o.batch},             {"crop", o.crop},
           {"learning_rate", o.learning_rate}, {"free_weight", o.free_weight},
+          {"lr_decay_every", o.lr_decay_every}, {"lr_decay", o.lr_decay},
           {"band_voxels", o.band_voxels}, {"seed", o.seed},
           {"validate_every", o.validate_every}, {"checkpoint_every", o.checkpoint_every},
           {"init_from", o.init_from}};
@@ -113,6 +119,9 @@ TrainingOptions trainingOptionsFromJson(const nlohmann::json& j) {
     o.crop = j.at("crop").get<int>();
     o.learning_rate = j.at("learning_rate").get<double>();
     o.free_weight = j.at("free_weight").get<double>();
+    // Absent from checkpoints written before the schedule existed: those trained at a constant rate.
+    o.lr_decay_every = j.value("lr_decay_every", 0);
+    o.lr_decay = j.value("lr_decay", 0.1);
     o.band_voxels = j.at("band_voxels").get<double>();
     o.seed = j.at("seed").get<uint64_t>();
     o.validate_every = j.at("validate_every").get<int>();
@@ -139,6 +148,8 @@ struct Trainer::Impl {
   void load(const LoadProgressFn& progress) {
     const TrainingOptions& o = options;
     if (o.sensors.empty()) throw std::invalid_argument("training needs at least one sensor");
+    if (o.lr_decay_every < 0 || !(o.lr_decay > 0) || o.lr_decay > 1)
+      throw std::invalid_argument("training: the learning-rate decay must be in (0, 1] every >= 0 epochs");
     if (o.batch < 1 || o.crop < 4 || o.epochs < 0 || o.crops_per_scene < 1)
       throw std::invalid_argument("training: batch, crop (>= 4), epochs and crops per scene must be positive");
     const std::string cache = o.cache_dir.empty() ? o.data_dir + "/.cache" : o.cache_dir;
@@ -286,6 +297,8 @@ struct Trainer::Impl {
 
     EpochRecord rec;
     rec.epoch = epoch;
+    for (auto& group : optimizer->param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(options.learningRateAt(epoch));
     const int64_t steps_total = static_cast<int64_t>(stepsPerEpoch()) * options.epochs;
     for (size_t first = 0; first < order.size(); first += B) {
       const size_t S = options.sensors.size();

@@ -33,6 +33,12 @@ struct TrainingOptions {
   int batch = 4;
   int crop = 24;               ///< crop edge in voxels (rounded up to the level multiple)
   double learning_rate = 1e-4;
+  /// Step decay: epoch e (1-based) trains at learning_rate · lr_decay^⌊(e−1) / lr_decay_every⌋;
+  /// lr_decay_every = 0 keeps the rate constant.
+  int lr_decay_every = 0;
+  double lr_decay = 0.1;
+  /// The learning rate of epoch `epoch` (1-based) under the schedule above.
+  double learningRateAt(int epoch) const;
   double free_weight = 1.5;    ///< λ_f of L = L_s + λ_f L_f
   double band_voxels = 2.0;
   uint64_t seed = 0;

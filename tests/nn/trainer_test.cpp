@@ -69,9 +69,44 @@ class TrainerTest : public ::testing::Test {
 };
 test::TempDir* TrainerTest::dir_ = nullptr;
 
+// Issue 4: training on one small generated scene overfits it. The room of the fixture at 20 cm
+// (20 × 25 × 14 voxels, so that one 28³ crop holds all of it, seen in a new rotation/flip every
+// step): 180 steps at 3e-3 and 60 at 3e-4 reach SA 0.98 (measured; at a constant 3e-3 SA still
+// swings between 0.91 and 0.98 from step to step).
+TEST(TrainerOverfit, OverfitsOneSmallScene) {
+  test::TempDir dir;
+  const auto r = test::runCommand(test::cliPath() +
+                                  " simulate --scenes 1 --seed 5 --frames 40 --width 160 --height 120"
+                                  " --sensors kinect --voxel-size 0.2 --split 1,0,0 -q --out " +
+                                  (dir.path() / "data").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  TrainingOptions o;
+  o.data_dir = (dir.path() / "data").string();
+  o.sensors = {"kinect"};
+  o.iterations = 10;
+  o.epochs = 240;
+  o.crop = 28;
+  o.batch = 1;
+  o.learning_rate = 3e-3;
+  o.lr_decay_every = 180;
+  o.seed = 0;
+  o.validate_every = 0;
+  o.checkpoint_every = 1000;
+  Trainer trainer(o);
+  ASSERT_EQ(trainer.stepsPerEpoch(), 1);
+  trainer.run((dir.path() / "overfit.pt").string());
+  SceneFusionSettings settings;
+  settings.voxel_size_m = 0.2;
+  const SceneVolumes volumes = fuseScene(io::openDataset((dir.path() / "data" / "scene_0000").string()), {"kinect"}, settings);
+  const eval::VolumeMetrics m =
+      eval::evaluateVolumes(trainer.model().reconstruct(volumes).labels, *volumes.ground_truth, volumes.classes);
+  std::printf("overfit: SA %.4f FA %.4f TP %.4f, loss %.4f -> %.4f\n", m.semantic_accuracy, m.free_accuracy,
+              m.completion_tp_rate, trainer.log().front().mean.loss, trainer.log().back().mean.loss);
+  EXPECT_GE(m.semantic_accuracy, 0.95);
+  EXPECT_GE(m.free_accuracy, 0.95);
+}
+
 TEST_F(TrainerTest, TrainingLowersTheLossAndTiledInferenceAgreesAtTheDefaultMargin) {
-  // (Issue 4 also asks for overfitting this scene to SA >= 0.95; 60 steps reach SA ~0.47, see
-  // the issue's notes. Until the overfit target is met this test checks what training does do.)
   Trainer trainer(options({"kinect"}, 40));
   trainer.run((dir_->path() / "trained.pt").string());
   const SceneVolumes volumes = fused({"kinect"}, false);
@@ -100,6 +135,8 @@ TEST_F(TrainerTest, ResumeEndsWhereAnUninterruptedRunEnds) {
   o.iterations = 3;
   o.crops_per_scene = 2;
   o.batch = 2;
+  o.lr_decay_every = 2;  // the rate changes after the resume point: the schedule must survive it
+  o.lr_decay = 0.5;
   const std::string full = (dir_->path() / "full.pt").string(), part = (dir_->path() / "part.pt").string();
   Trainer a(o);
   a.run(full);
@@ -119,6 +156,26 @@ TEST_F(TrainerTest, ResumeEndsWhereAnUninterruptedRunEnds) {
   for (size_t i = 0; i < ra.probabilities.size(); ++i) ASSERT_EQ(ra.probabilities[i], rc.probabilities[i]);
   EXPECT_TRUE(fs::exists(part + ".log.csv"));
   EXPECT_EQ(ReconstructionModel::load(part).training()["seed"], 11);
+}
+
+TEST(TrainingOptions, StepDecayScheduleAndJsonRoundTrip) {
+  TrainingOptions o;
+  o.learning_rate = 1e-3;
+  EXPECT_EQ(o.learningRateAt(1), 1e-3);
+  EXPECT_EQ(o.learningRateAt(500), 1e-3);  // constant by default
+  o.lr_decay_every = 10;
+  o.lr_decay = 0.5;
+  EXPECT_DOUBLE_EQ(o.learningRateAt(1), 1e-3);
+  EXPECT_DOUBLE_EQ(o.learningRateAt(10), 1e-3);
+  EXPECT_DOUBLE_EQ(o.learningRateAt(11), 5e-4);
+  EXPECT_DOUBLE_EQ(o.learningRateAt(21), 2.5e-4);
+  const TrainingOptions back = trainingOptionsFromJson(toJson(o));
+  EXPECT_EQ(back.lr_decay_every, 10);
+  EXPECT_EQ(back.lr_decay, 0.5);
+  nlohmann::json old = toJson(o);  // a checkpoint from before the schedule existed
+  old.erase("lr_decay_every");
+  old.erase("lr_decay");
+  EXPECT_EQ(trainingOptionsFromJson(old).learningRateAt(100), 1e-3);
 }
 
 TEST_F(TrainerTest, UnknownSensorOrMissingDataAreClearErrors) {

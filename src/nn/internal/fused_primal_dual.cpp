@@ -153,6 +153,7 @@ FusedPrimalDual::FusedPrimalDual(const PrimalDualNetImpl& net,
     lv.sy = lv.ny + 2, lv.sx = lv.nx + 2;
     const size_t padded = static_cast<size_t>((lv.nz + 2) * lv.sy * lv.sx);
     lv.u.assign(padded * K_, 0.f);
+#pragma omp parallel for schedule(static) num_threads(threads())
     for (int64_t z = 0; z < lv.nz; ++z)
       for (int64_t y = 0; y < lv.ny; ++y)
         std::fill_n(lv.u.begin() + lv.padded(z, y, 0) * K_, lv.nx * K_, 1.f / static_cast<float>(K_));
@@ -351,6 +352,7 @@ torch::Tensor FusedPrimalDual::toTensor(const Level& lv, const std::vector<float
                                         bool padded) const {
   torch::Tensor t = torch::empty({1, lv.nz, lv.ny, lv.nx, channels}, torch::kFloat32);
   float* dst = t.data_ptr<float>();
+#pragma omp parallel for schedule(static) num_threads(threads())
   for (int64_t z = 0; z < lv.nz; ++z)
     for (int64_t y = 0; y < lv.ny; ++y) {
       const int64_t src = padded ? lv.padded(z, y, 0) : (z * lv.ny + y) * lv.nx;
