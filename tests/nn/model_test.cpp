@@ -141,6 +141,27 @@ TEST(SemanticFusionNet, StandardFusionIsTheMeanOverObservingSensors) {
   EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
 }
 
+TEST(ConfidenceNet, ChunkedInferenceEqualsOneBatch) {
+  torch::manual_seed(2);
+  internal::ConfidenceNet net(13);
+  {
+    torch::NoGradGuard no_grad;  // non-trivial weights, so that every ReLU and row matters
+    for (auto& p : net->parameters()) p.normal_(0.0, 0.5);
+  }
+  const torch::Tensor x = torch::randn({50001, 13});  // several chunks and a partial one
+  const torch::Tensor whole = net->forward(x).detach();  // grad mode: one batch
+  torch::Tensor chunked;
+  {
+    torch::InferenceMode inference;
+    chunked = net->forward(x);
+  }
+  ASSERT_EQ(chunked.sizes(), whole.sizes());
+  EXPECT_GT((whole > 0).sum().item<int64_t>(), 1000);
+  // Equal up to float rounding (BLAS blocks the products differently for other row counts).
+  const double scale = whole.abs().max().item<double>();
+  EXPECT_LT((whole - chunked).abs().max().item<double>(), 1e-6 * scale) << "outputs up to " << scale;
+}
+
 TEST(SemanticFusionNet, ConfidencesStartNearOneOnObservedVoxelsAndStayNonNegative) {
   const ModelConfig c = config(SensorFusion::kLearned, {"k", "s"});
   ReconstructionModel m = ReconstructionModel::create(c, 5);

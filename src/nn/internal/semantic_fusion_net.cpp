@@ -1,5 +1,6 @@
 #include "nn/internal/semantic_fusion_net.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -24,9 +25,31 @@ ConfidenceNetImpl::ConfidenceNetImpl(int64_t num_inputs) {
 }
 
 torch::Tensor ConfidenceNetImpl::forward(const torch::Tensor& x) {
-  torch::Tensor h = x;
-  for (auto& layer : layers_) h = torch::relu(layer(h));
-  return h.squeeze(1);
+  auto run = [&](const torch::Tensor& rows) {
+    torch::Tensor h = rows;
+    for (auto& layer : layers_) {
+      h = layer(h);
+      h.relu_();
+    }
+    return h.squeeze(1);
+  };
+  // Without a graph, whole scenes go through in chunks whose activations (≤ 100 floats per
+  // voxel) stay in cache: one pass over millions of voxels writes and rereads ~0.4 KB per voxel
+  // and layer from memory (docs/benchmarks.md, bench_nn --confidence).
+  constexpr int64_t kChunk = 8192;
+  if (torch::GradMode::is_enabled() || x.size(0) <= kChunk) return run(x);
+  torch::Tensor out = torch::empty({x.size(0)}, x.options());
+  const bool inference = c10::InferenceMode::is_enabled();
+  at::parallel_for(0, (x.size(0) + kChunk - 1) / kChunk, 1, [&](int64_t begin, int64_t end) {
+    // Grad and inference mode are thread-local: the pool's threads take the caller's.
+    c10::InferenceMode inference_mode(inference);
+    torch::NoGradGuard no_grad;
+    for (int64_t c = begin; c < end; ++c) {
+      const int64_t a = c * kChunk, b = std::min(x.size(0), a + kChunk);
+      out.slice(0, a, b).copy_(run(x.slice(0, a, b)));
+    }
+  });
+  return out;
 }
 
 SemanticFusionNetImpl::SemanticFusionNetImpl(const ModelConfig& config) : config_(config) {
