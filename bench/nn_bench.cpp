@@ -2,7 +2,8 @@
 //   bench_nn --train-step [--repeats 3]
 //       one training step (batch 4, K = 12, 24³ crops, 3 levels × 50 iterations, checkpoint
 //       segment 10 as SemanticFusionNet sets it) through internal::trainingStep with Adam.
-//   bench_nn --inference [--voxels N | --dims X,Y,Z] [--tile T] [--margin M] [--budget-gib G]
+//   bench_nn --inference [--voxels N | --dims X,Y,Z] [--iterations 50] [--tile T] [--margin M]
+//            [--budget-gib G]
 //       whole-scene inference of a standard model through ReconstructionModel::reconstruct
 //       (default 320×240×196 = 15.1 M voxels, ~30 % observed, random data term).
 //   bench_nn --margin-curve MODEL DATASET_DIR [--tile 32] [--margins 0,4,8,12,16,24,32]
@@ -391,8 +392,9 @@ std::array<int, 3> boxDims(double voxels) {
   return {r(320), r(240), r(196)};
 }
 
-int inference(std::array<int, 3> dims, int tile, int margin, double budget_gib, int conv_reps) {
-  const nn::ModelConfig config = standardConfig();
+int inference(std::array<int, 3> dims, int tile, int margin, double budget_gib, int conv_reps, int iterations) {
+  nn::ModelConfig config = standardConfig();
+  config.iterations = iterations;
   const int K = config.numLabels();
   nn::SceneVolumes scene;
   scene.grid.voxel_size_m = config.voxel_size_m;
@@ -557,7 +559,7 @@ int marginCurve(const std::string& model_path, const std::string& dataset_dir, i
 void usage() {
   std::fprintf(stderr,
                "usage: bench_nn --train-step [--repeats N]\n"
-               "       bench_nn --inference [--voxels N | --dims X,Y,Z] [--tile T] [--margin M] "
+               "       bench_nn --inference [--voxels N | --dims X,Y,Z] [--iterations N] [--tile T] [--margin M] "
                "[--budget-gib G]\n"
                "       bench_nn --margin-curve MODEL DATASET_DIR [--tile T] [--margins 0,4,...]\n"
                "       bench_nn --iteration [--voxels N | --dims X,Y,Z] [--repeats N]\n"
@@ -569,10 +571,11 @@ void usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  core::useTransparentHugePages(argv);       // as the semfuse CLI does
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // long runs: show each line as it is printed
-  core::keepFreedMemory();                   // as the semfuse CLI does
+  core::keepFreedMemory();
   std::string mode, model_path, dataset_dir;
-  int repeats = 3, threads = 2, conv_reps = 3, conv_dim = 48, tile = -1, margin = nn::kDefaultTileMargin;
+  int repeats = 3, iterations = 50, threads = 2, conv_reps = 3, conv_dim = 48, tile = -1, margin = nn::kDefaultTileMargin;
   double voxels = 0, budget_gib = 0;
   std::array<int, 3> dims{320, 240, 196};
   std::vector<int> margins = {0, 4, 8, 12, 16, 24, 32};
@@ -590,6 +593,8 @@ int main(int argc, char** argv) {
         mode = a;
         model_path = value();
         dataset_dir = value();
+      } else if (a == "--iterations") {
+        iterations = std::max(0, std::stoi(value()));
       } else if (a == "--repeats") {
         repeats = std::max(1, std::stoi(value()));
       } else if (a == "--threads") {
@@ -636,7 +641,7 @@ int main(int argc, char** argv) {
     }
     if (mode == "--inference") {
       if (voxels > 0) dims = boxDims(voxels);
-      return inference(dims, std::max(0, tile), margin, budget_gib, conv_reps);
+      return inference(dims, std::max(0, tile), margin, budget_gib, conv_reps, iterations);
     }
     return marginCurve(model_path, dataset_dir, tile > 0 ? tile : 32, margins);
   } catch (const std::exception& e) {

@@ -14,3 +14,18 @@ echo "== Simulator: 3 sensors x 100 frames at 320x240 =="
 echo
 echo "== Reconstruction network: one training step (batch 4, K=12, 24^3, 3 levels x 50 iterations) =="
 "$build_dir/bench/bench_nn" --train-step --repeats "${REPEATS:-3}"
+echo
+echo "== Reconstruction network: one primal-dual iteration, fused kernels vs LibTorch operators (2 M voxels) =="
+"$build_dir/bench/bench_nn" --iteration --voxels 2e6 --repeats "${REPEATS:-5}"
+echo
+echo "== Learned confidences: the confidence networks per million observed voxels =="
+"$build_dir/bench/bench_nn" --confidence --repeats "${REPEATS:-5}"
+echo
+echo "== Reconstruction network: whole-scene inference, 320 x 240 x 196 = 15 M voxels, 3 levels x 50 iterations (~4 min) =="
+"$build_dir/bench/bench_nn" --inference
+echo
+echo "== Tiling: label agreement with untiled inference against the margin (shipped model, generated room) =="
+room="$(mktemp -d)"
+trap 'rm -rf "$room"' EXIT
+"$build_dir/apps/semfuse/semfuse" simulate --scenes 1 --seed 2026 --sensors kinect --frames 100 --split 0,0,1 -q --out "$room/sim"
+"$build_dir/bench/bench_nn" --margin-curve "$here/models/default.pt" "$room/sim/scene_0000" --tile 32

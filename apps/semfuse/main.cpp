@@ -10,6 +10,7 @@
 #include <exception>
 
 int main(int argc, char** argv) {
+  semfuse::core::useTransparentHugePages(argv);
   semfuse::core::keepFreedMemory();
 
   CLI::App app{"semfuse " SEMFUSE_VERSION

@@ -1,7 +1,9 @@
 #include "core/memory.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <malloc.h>
+#include <unistd.h>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -22,6 +24,18 @@ uint64_t availableMemoryBytes() {
 void keepFreedMemory() {
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
+
+void useTransparentHugePages(char** argv) {
+  constexpr const char* kTunable = "glibc.malloc.hugetlb=1";
+  if (std::getenv("SEMFUSE_NO_HUGEPAGES")) return;
+  const char* current = std::getenv("GLIBC_TUNABLES");
+  const std::string existing = current ? current : "";
+  if (existing.find("glibc.malloc.hugetlb") != std::string::npos) return;
+  const std::string value = existing.empty() ? kTunable : existing + ":" + kTunable;
+  if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only on failure: go on with normal pages
+  if (current) setenv("GLIBC_TUNABLES", current, 1); else unsetenv("GLIBC_TUNABLES");
 }
 
 std::string formatBytes(uint64_t bytes) {

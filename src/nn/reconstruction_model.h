@@ -17,8 +17,9 @@
 namespace semfuse::nn {
 
 /// Overlap added on every side of a tile; measured so that ≥ 99.9 % of the labels equal those
-/// of untiled inference (docs/model.md, `bench_reconstruct --margin-curve`).
-constexpr int kDefaultTileMargin = 16;
+/// of untiled inference: the shipped model on a held-out room needs 24 (99.977 %; 16 gives
+/// 99.78 %), docs/benchmarks.md, `bench_nn --margin-curve`.
+constexpr int kDefaultTileMargin = 24;
 
 struct ReconstructOptions {
   /// Core tile size along x and y in voxels (rounded up to the level multiple); tiles span the
