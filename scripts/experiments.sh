@@ -27,6 +27,7 @@ train kinect+stereo-standard --sensors kinect,stereo-sgbm "${ft[@]}"
 train kinect+stereo-learned-d --sensors kinect,stereo-sgbm --features d "${ft[@]}"
 train kinect+stereo-learned-dg --sensors kinect,stereo-sgbm --features d,g "${ft[@]}"
 train kinect+stereo-learned-dgn --sensors kinect,stereo-sgbm --features d,g,n "${ft[@]}"
+train kinect+stereo-learned-dgn-count --sensors kinect,stereo-sgbm --features d,g,n,count "${ft[@]}"
 
 # Evaluation on the test split: one line per (configuration, scene), then the means.
 tests=$(sed -n '/"test"/,/]/p' "$data/splits.json" | grep -o 'scene_[0-9]*')
@@ -43,7 +44,8 @@ for s in $tests; do
     row "input:$sensors" "$out" "$s"
   done
   for m in kinect kinect+noisy-standard kinect+noisy-learned-dg \
-           kinect+stereo-standard kinect+stereo-learned-d kinect+stereo-learned-dg kinect+stereo-learned-dgn; do
+           kinect+stereo-standard kinect+stereo-learned-d kinect+stereo-learned-dg kinect+stereo-learned-dgn \
+           kinect+stereo-learned-dgn-count; do
     out="$work/eval/$m/$s"
     [ -d "$out" ] || "$bin" reconstruct --dataset "$data/$s" --model "$work/$m.pt" --out "$out" -q
     row "$m" "$out" "$s"
