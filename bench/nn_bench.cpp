@@ -71,6 +71,19 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+/// Median wall time of `repeats` calls of `f` after one warm-up call (first touch of
+/// temporaries, oneDNN primitive creation).
+double medianSeconds(int repeats, const std::function<void()>& f) {
+  f();
+  std::vector<double> t;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = Clock::now();
+    f();
+    t.push_back(seconds(t0, Clock::now()));
+  }
+  return median(t);
+}
+
 double peakRssGiB() {
   rusage r{};
   getrusage(RUSAGE_SELF, &r);
@@ -285,27 +298,17 @@ int iteration(std::array<int, 3> dims, int repeats, int conv_reps) {
   }
   const std::vector<torch::Tensor> f_tilde = net->encode(torch::rand({1, K, nz, ny, nx}) * 2 - 1);
 
-  auto timeIterations = [&](const std::function<void()>& one) {
-    one();  // warm-up: first touch of the temporaries, oneDNN primitives
-    std::vector<double> t;
-    for (int r = 0; r < repeats; ++r) {
-      const auto t0 = Clock::now();
-      one();
-      t.push_back(seconds(t0, Clock::now()));
-    }
-    return median(t);
-  };
   double t_ops = 0, t_fused = 0, t_setup = 0;
   {
     nn::internal::PrimalDualState state = net->initialState(f_tilde);
-    t_ops = timeIterations([&] { net->iterate(state, f_tilde); });
+    t_ops = medianSeconds(repeats, [&] { net->iterate(state, f_tilde); });
   }
   const double rss_ops = peakRssGiB();
   {
     const auto t0 = Clock::now();
     nn::internal::FusedPrimalDual fused(*net, f_tilde);
     t_setup = seconds(t0, Clock::now());
-    t_fused = timeIterations([&] { fused.iterate(); });
+    t_fused = medianSeconds(repeats, [&] { fused.iterate(); });
   }
   const NetFlops one = forwardFlops(1, nz, ny, nx, K, L, 1);
   NetFlops reg;
@@ -346,30 +349,14 @@ int confidence(int64_t voxels, int repeats) {
 
   // The floor's throughput: a large matrix product, as the MLP's layers are.
   const torch::Tensor a = torch::randn({1 << 16, 128}), b = torch::randn({128, 128});
-  std::vector<double> tm;
-  for (int r = 0; r <= repeats; ++r) {
-    const auto t0 = Clock::now();
-    const torch::Tensor c = torch::mm(a, b);
-    if (r > 0) tm.push_back(seconds(t0, Clock::now()));
-  }
-  const double mm_gflops = 2.0 * double(1 << 16) * 128 * 128 / median(tm) / 1e9;
+  const double mm_gflops = 2.0 * double(1 << 16) * 128 * 128 / medianSeconds(repeats, [&] { torch::mm(a, b); }) / 1e9;
   const std::vector<int64_t> widths = {config.features.numInputs(), 100, 50, 20, 10, 1};
   double flop_per_voxel = 0;
   for (size_t i = 0; i + 1 < widths.size(); ++i) flop_per_voxel += 2.0 * double(widths[i] * widths[i + 1]);
 
-  auto time = [&](const std::function<void()>& f) {
-    f();
-    std::vector<double> t;
-    for (int r = 0; r < repeats; ++r) {
-      const auto t0 = Clock::now();
-      f();
-      t.push_back(seconds(t0, Clock::now()));
-    }
-    return median(t);
-  };
-  const double t_all = time([&] { net->confidence(0, sensor); });
+  const double t_all = medianSeconds(repeats, [&] { net->confidence(0, sensor); });
   const torch::Tensor x = torch::randn({observed, int64_t(config.features.numInputs())});
-  const double t_mlp = time([&] { net->confidenceNet(0)->forward(x); });
+  const double t_mlp = medianSeconds(repeats, [&] { net->confidenceNet(0)->forward(x); });
   const double per_m = 1e6 / double(observed), floor = flop_per_voxel * 1e6 / (mm_gflops * 1e9);
   std::printf("matrix product throughput            %8.1f GFLOP/s ([65536 x 128] x [128 x 128])\n", mm_gflops);
   std::printf("MLP FLOP per observed voxel          %8.0f\n", flop_per_voxel);
