@@ -466,6 +466,11 @@ TEST(PrimalDualNet, VolumeTensorConversionFollowsTheGridLayout) {
   EXPECT_EQ(t[0][1][3][1][2].item<float>(), float(((2 + nx * (1 + ny * 3)) * K) + 1));
   EXPECT_EQ(tensorToVolume(t), v);
   EXPECT_THROW(volumeToTensor(v, nx, ny, nz, 3), std::invalid_argument);
+  // The tensor owns its values, also for one channel (where the permute is a no-op view).
+  std::vector<float> one(nx * ny * nz, 2.f);
+  const Tensor c = volumeToTensor(one, nx, ny, nz, 1);
+  std::fill(one.begin(), one.end(), -1.f);
+  EXPECT_EQ(c.min().item<float>(), 2.f);
 }
 
 }  // namespace

@@ -395,7 +395,9 @@ torch::Tensor volumeToTensor(const std::vector<float>& data, int64_t nx, int64_t
   }
   const torch::Tensor t = torch::from_blob(const_cast<float*>(data.data()),
                                            {1, nz, ny, nx, num_labels}, torch::kFloat32);
-  return t.permute({0, 4, 1, 2, 3}).contiguous();
+  // clone, not contiguous(): for one channel the permuted view is already contiguous and would
+  // alias `data`, which the caller may free (the trainer keeps tensors, not the volumes).
+  return t.permute({0, 4, 1, 2, 3}).clone(torch::MemoryFormat::Contiguous);
 }
 
 std::vector<float> tensorToVolume(const torch::Tensor& t) {
