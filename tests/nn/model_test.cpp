@@ -141,6 +141,36 @@ TEST(SemanticFusionNet, StandardFusionIsTheMeanOverObservingSensors) {
   EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
 }
 
+// f = Σ_s c_s ∘ f_s / #observing sensors: constant confidences (last layer weights 0, bias c)
+// give exact values; c ≡ 1 is the standard mean above.
+TEST(SemanticFusionNet, LearnedFusionWeightsTheMeanOverObservingSensors) {
+  internal::SemanticFusionNet net(config(SensorFusion::kLearned, {"a", "b"}));
+  const float c[] = {0.5f, 2.f};
+  {
+    torch::NoGradGuard no_grad;
+    for (size_t s = 0; s < 2; ++s) {
+      auto params = net->confidenceNet(s)->named_parameters();
+      params["fc4.weight"].zero_();
+      params["fc4.bias"].fill_(c[s]);
+    }
+  }
+  internal::SensorTensors a, b;
+  a.data_term = torch::tensor({1.f, -1.f, 0.f}).view({1, 1, 1, 1, 3}).repeat({1, 4, 1, 1, 1});
+  a.count = torch::tensor({2.f, 1.f, 0.f}).view({1, 1, 1, 1, 3});
+  b.data_term = torch::tensor({3.f, 0.f, 0.f}).view({1, 1, 1, 1, 3}).repeat({1, 4, 1, 1, 1});
+  b.count = torch::tensor({5.f, 0.f, 0.f}).view({1, 1, 1, 1, 3});
+  a.features = torch::randn({1, core::kNumFeatures, 1, 1, 3});
+  b.features = torch::randn({1, core::kNumFeatures, 1, 1, 3});
+  std::vector<torch::Tensor> confidences;
+  const torch::Tensor f = net->fuse({a, b}, &confidences);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][0].item<float>(), (0.5f * 1 + 2.f * 3) / 2);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][1].item<float>(), 0.5f * -1);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
+  ASSERT_EQ(confidences.size(), 2u);
+  EXPECT_FLOAT_EQ(confidences[1][0][0][0][0][0].item<float>(), 2.f);
+  EXPECT_FLOAT_EQ(confidences[1][0][0][0][0][1].item<float>(), 0.f);  // unobserved by b
+}
+
 TEST(ConfidenceNet, ChunkedInferenceEqualsOneBatch) {
   torch::manual_seed(2);
   internal::ConfidenceNet net(13);

@@ -113,20 +113,22 @@ torch::Tensor SemanticFusionNetImpl::fuse(const std::vector<SensorTensors>& sens
     throw std::invalid_argument("model expects " + std::to_string(config_.sensors.size()) +
                                 " sensors, got " + std::to_string(sensors.size()));
   if (confidences) confidences->clear();
-  torch::Tensor f;
-  if (config_.fusion == SensorFusion::kLearned) {
-    for (size_t s = 0; s < sensors.size(); ++s) {
-      const torch::Tensor c = confidence(s, sensors[s]);
+  // f = Σ_s c_s ∘ f_s / max(1, #sensors observing the voxel); standard models take c_s ≡ 1.
+  // The normaliser depends on the counts only, so c ≡ 1 is exactly standard fusion (a learned
+  // model starts where its --init-from network was trained) and no gradient divides by a
+  // learned quantity (docs/model.md compares this with the paper's Σ c_s f_s / Σ c_s).
+  const bool learned = config_.fusion == SensorFusion::kLearned;
+  torch::Tensor f, observers;
+  for (size_t s = 0; s < sensors.size(); ++s) {
+    const SensorTensors& sensor = sensors[s];
+    torch::Tensor term = sensor.data_term;
+    if (learned) {
+      const torch::Tensor c = confidence(s, sensor);
       if (confidences) confidences->push_back(c);
-      const torch::Tensor term = c * sensors[s].data_term;
-      f = f.defined() ? f + term : term;
+      term = c * term;
     }
-    return f;
-  }
-  torch::Tensor observers;
-  for (const auto& s : sensors) {
-    const torch::Tensor seen = (s.count > 0).to(s.data_term.scalar_type());
-    f = f.defined() ? f + s.data_term : s.data_term;
+    const torch::Tensor seen = (sensor.count > 0).to(term.scalar_type());
+    f = f.defined() ? f + term : term;
     observers = observers.defined() ? observers + seen : seen;
   }
   return f / observers.clamp_min(1.0);
