@@ -2,7 +2,7 @@
 # Reproduces the quality tables of docs/results.md: generated rooms (kinect, noisy-kinect,
 # stereo-sgbm), a standard-fusion network, learned confidences for two sensor pairs and the
 # feature-group ablation, each evaluated on the held-out test scenes against the "input" row.
-# Usage: scripts/experiments.sh [WORKDIR] (default out/experiments). ~1 h on 2 cores.
+# Usage: scripts/experiments.sh [WORKDIR] (default out/experiments). ~1.5 h on 2 cores.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${SEMFUSE_BIN:-$here/build/apps/semfuse/semfuse}"
@@ -20,7 +20,9 @@ train() {  # NAME ARGS...: trains $work/NAME.pt unless it exists
   echo "trained $name"
 }
 train kinect --sensors kinect --epochs "${BASE_EPOCHS:-40}"
-ft=(--init-from "$work/kinect.pt" --epochs "${FT_EPOCHS:-8}")
+# Pairs: 8 epochs at --lr, then 8 at a tenth of it (a constant 1e-3 keeps the validation SA
+# swinging by ±0.1 from one validation to the next; docs/results.md).
+ft=(--init-from "$work/kinect.pt" --epochs "${FT_EPOCHS:-16}" --lr-decay-every "${FT_DECAY_EVERY:-8}" --lr-decay 0.1)
 train kinect+noisy-standard --sensors kinect,noisy-kinect "${ft[@]}"
 train kinect+noisy-learned-dg --sensors kinect,noisy-kinect --features d,g "${ft[@]}"
 train kinect+stereo-standard --sensors kinect,stereo-sgbm "${ft[@]}"
