@@ -31,7 +31,7 @@ struct FeatureSelection {
 /// How the sensors' data terms are combined in front of the reconstruction network.
 enum class SensorFusion {
   kStandard,  ///< uniform mean over the sensors observing a voxel (Cherabier et al. baseline)
-  kLearned,   ///< f = Σ_s c_s ∘ f_s / #observing sensors, one confidence network per sensor (paper §3.1)
+  kLearned,   ///< f = Σ_s c_s ∘ f_s / Σ_s c_s, one confidence network per sensor (paper §3.1, eq. 1)
 };
 
 struct ModelConfig {

@@ -141,9 +141,9 @@ TEST(SemanticFusionNet, StandardFusionIsTheMeanOverObservingSensors) {
   EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
 }
 
-// f = Σ_s c_s ∘ f_s / #observing sensors: constant confidences (last layer weights 0, bias c)
-// give exact values; c ≡ 1 is the standard mean above.
-TEST(SemanticFusionNet, LearnedFusionWeightsTheMeanOverObservingSensors) {
+// f = Σ_s c_s ∘ f_s / Σ_s c_s: constant confidences (last layer weights 0, bias c) give exact
+// values; c ≡ 1 is the standard mean above, and a voxel seen by one sensor keeps its data.
+TEST(SemanticFusionNet, LearnedFusionIsTheConfidenceWeightedAverage) {
   internal::SemanticFusionNet net(config(SensorFusion::kLearned, {"a", "b"}));
   const float c[] = {0.5f, 2.f};
   {
@@ -163,8 +163,8 @@ TEST(SemanticFusionNet, LearnedFusionWeightsTheMeanOverObservingSensors) {
   b.features = torch::randn({1, core::kNumFeatures, 1, 1, 3});
   std::vector<torch::Tensor> confidences;
   const torch::Tensor f = net->fuse({a, b}, &confidences);
-  EXPECT_FLOAT_EQ(f[0][2][0][0][0].item<float>(), (0.5f * 1 + 2.f * 3) / 2);
-  EXPECT_FLOAT_EQ(f[0][2][0][0][1].item<float>(), 0.5f * -1);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][0].item<float>(), (0.5f * 1 + 2.f * 3) / (0.5f + 2.f));
+  EXPECT_FLOAT_EQ(f[0][2][0][0][1].item<float>(), -1.f);
   EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
   ASSERT_EQ(confidences.size(), 2u);
   EXPECT_FLOAT_EQ(confidences[1][0][0][0][0][0].item<float>(), 2.f);

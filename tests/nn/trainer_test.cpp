@@ -249,7 +249,7 @@ double rocAuc(const std::vector<float>& score, const std::vector<uint8_t>& posit
 // half of the noisy sensor's observations (band or free space) came through outlier pixels:
 // the confidence weights the sensor's *mean* data term at a voxel, so it can only say "this
 // sensor's data here is unreliable", which is not so where one outlier hit sits among a dozen
-// valid free-space observations. Measured: AUC 0.888 over 289 outlier voxels (seed 13: 0.875);
+// valid free-space observations. Measured: AUC 0.890 over 289 outlier voxels;
 // counting a voxel as an outlier voxel as soon as its outlier band hits outnumber its inlier
 // ones gives 0.67, those positives being mostly such mixed voxels.
 TEST_F(TrainerTest, LearnedConfidenceIsLowAtTheCorruptedSensorsOutlierVoxels) {

@@ -9,6 +9,8 @@ namespace semfuse::nn::internal {
 namespace {
 constexpr int64_t kHidden[] = {100, 50, 20, 10};
 constexpr double kLastLayerInitStd = 1e-3;  // c ≈ 1 + O(1e-3) at the start
+// Σ c below this is clamped: |f| stays ≤ max_s |f_s| · Σ c / kMin, so f → 0 as Σ c → 0.
+constexpr double kMinTotalConfidence = 1e-3;
 }  // namespace
 
 ConfidenceNetImpl::ConfidenceNetImpl(int64_t num_inputs) {
@@ -113,25 +115,26 @@ torch::Tensor SemanticFusionNetImpl::fuse(const std::vector<SensorTensors>& sens
     throw std::invalid_argument("model expects " + std::to_string(config_.sensors.size()) +
                                 " sensors, got " + std::to_string(sensors.size()));
   if (confidences) confidences->clear();
-  // f = Σ_s c_s ∘ f_s / max(1, #sensors observing the voxel); standard models take c_s ≡ 1.
-  // The normaliser depends on the counts only, so c ≡ 1 is exactly standard fusion (a learned
-  // model starts where its --init-from network was trained) and no gradient divides by a
-  // learned quantity (docs/model.md compares this with the paper's Σ c_s f_s / Σ c_s).
+  // Learned: the paper's weighted average Σ_s c_s ∘ f_s / Σ_s c_s (eq. 1); standard: the mean
+  // over the observing sensors, i.e. c_s ≡ 1 on observed voxels. So a learned model starts as
+  // standard fusion, and confidences re-weight sensors without shrinking the data term
+  // (docs/model.md and docs/results.md compare this with dividing by the sensor count).
+  // Where every observing confidence is 0 the voxel gets no data (f → 0 continuously).
   const bool learned = config_.fusion == SensorFusion::kLearned;
-  torch::Tensor f, observers;
+  torch::Tensor f, total;
   for (size_t s = 0; s < sensors.size(); ++s) {
     const SensorTensors& sensor = sensors[s];
     torch::Tensor term = sensor.data_term;
+    torch::Tensor weight = (sensor.count > 0).to(term.scalar_type());
     if (learned) {
-      const torch::Tensor c = confidence(s, sensor);
-      if (confidences) confidences->push_back(c);
-      term = c * term;
+      weight = confidence(s, sensor);
+      if (confidences) confidences->push_back(weight);
+      term = weight * term;
     }
-    const torch::Tensor seen = (sensor.count > 0).to(term.scalar_type());
     f = f.defined() ? f + term : term;
-    observers = observers.defined() ? observers + seen : seen;
+    total = total.defined() ? total + weight : weight;
   }
-  return f / observers.clamp_min(1.0);
+  return f / total.clamp_min(learned ? kMinTotalConfidence : 1.0);
 }
 
 void SemanticFusionNetImpl::setStandardSensors(const std::vector<std::string>& sensors) {

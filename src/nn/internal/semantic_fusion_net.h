@@ -36,8 +36,8 @@ class SemanticFusionNetImpl : public torch::nn::Module {
  public:
   explicit SemanticFusionNetImpl(const ModelConfig& config);
 
-  /// The combined data term f [N, K, D, H, W] = Σ_s c_s ∘ f_s / max(1, #sensors observing the
-  /// voxel), c_s from the confidence networks (learned models) or 1 (standard: the mean). `confidences` (if given) receives c_s
+  /// The combined data term f [N, K, D, H, W] = Σ_s c_s ∘ f_s / Σ_s c_s: c_s from the confidence
+  /// networks (learned models; paper eq. 1) or 1 on observed voxels (standard: the mean). `confidences` (if given) receives c_s
   /// [N, 1, D, H, W] per sensor (0 where unobserved; empty for standard models).
   torch::Tensor fuse(const std::vector<SensorTensors>& sensors,
                      std::vector<torch::Tensor>* confidences = nullptr);
