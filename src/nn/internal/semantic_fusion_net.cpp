@@ -124,12 +124,13 @@ torch::Tensor SemanticFusionNetImpl::fuse(const std::vector<SensorTensors>& sens
   torch::Tensor f, total;
   for (size_t s = 0; s < sensors.size(); ++s) {
     const SensorTensors& sensor = sensors[s];
-    torch::Tensor term = sensor.data_term;
-    torch::Tensor weight = (sensor.count > 0).to(term.scalar_type());
+    torch::Tensor term = sensor.data_term, weight;
     if (learned) {
       weight = confidence(s, sensor);
       if (confidences) confidences->push_back(weight);
       term = weight * term;
+    } else {
+      weight = (sensor.count > 0).to(term.scalar_type());
     }
     f = f.defined() ? f + term : term;
     total = total.defined() ? total + weight : weight;

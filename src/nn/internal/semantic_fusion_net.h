@@ -37,8 +37,9 @@ class SemanticFusionNetImpl : public torch::nn::Module {
   explicit SemanticFusionNetImpl(const ModelConfig& config);
 
   /// The combined data term f [N, K, D, H, W] = Σ_s c_s ∘ f_s / Σ_s c_s: c_s from the confidence
-  /// networks (learned models; paper eq. 1) or 1 on observed voxels (standard: the mean). `confidences` (if given) receives c_s
-  /// [N, 1, D, H, W] per sensor (0 where unobserved; empty for standard models).
+  /// networks (learned models; paper eq. 1) or 1 on observed voxels (standard: the mean).
+  /// `confidences` (if given) receives c_s [N, 1, D, H, W] per sensor (0 where unobserved;
+  /// empty for standard models).
   torch::Tensor fuse(const std::vector<SensorTensors>& sensors,
                      std::vector<torch::Tensor>* confidences = nullptr);
   /// c_s on the observed voxels of sensor s only (count > 0), scattered into [N, 1, D, H, W].
