@@ -1,10 +1,11 @@
 cmake_minimum_required(VERSION 3.20)
 project(semfuse VERSION 0.1.0 LANGUAGES CXX)
 
-# Module dependency direction (no upward includes; src/ is the include root):
-#   core <- io, fusion, mesh, sim, eval, viz
-#   nn   <- core, fusion, io, eval  (the only module that sees LibTorch)
-#   apps/semfuse links all modules.
+# Module dependency direction (no upward includes; src/ is the include root; docs/architecture.md):
+#   core     <- io, fusion, mesh, sim, eval, viz, nn
+#   nn       <- core only (+ LibTorch, privately: the only module that sees it)
+#   pipeline <- every module: dataset -> fusion -> model -> result files, for the verbs
+#   apps/semfuse <- pipeline (and the modules whose types its verbs name).
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -39,7 +40,8 @@ find_package(ZLIB REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
-# LibTorch (Debian libtorch-dev); only src/nn and tests/nn include it (STYLE.md §4).
+# LibTorch (Debian libtorch-dev); only src/nn, tests/nn and bench_nn include it (checked by the
+# ctest `layering`, tests/layering_test.sh).
 find_package(Torch REQUIRED)
 
 # One module = one folder = one target. Sources are globbed per folder so that adding a file
@@ -66,8 +68,12 @@ semfuse_module(mesh PUBLIC_DEPS semfuse_core)
 semfuse_module(sim PUBLIC_DEPS semfuse_core PRIVATE_DEPS embree ${OpenCV_LIBS})
 semfuse_module(eval PUBLIC_DEPS semfuse_core)
 semfuse_module(viz PUBLIC_DEPS semfuse_core)
-semfuse_module(nn PUBLIC_DEPS semfuse_core semfuse_fusion nlohmann_json::nlohmann_json
-               PRIVATE_DEPS semfuse_io semfuse_eval ${TORCH_LIBRARIES})
+semfuse_module(nn PUBLIC_DEPS semfuse_core nlohmann_json::nlohmann_json
+               PRIVATE_DEPS ${TORCH_LIBRARIES})
+semfuse_module(pipeline PUBLIC_DEPS semfuse_core semfuse_io semfuse_fusion semfuse_mesh semfuse_sim
+               semfuse_eval semfuse_viz semfuse_nn)
+# Every result records the version that wrote it.
+target_compile_definitions(semfuse_pipeline PRIVATE SEMFUSE_VERSION="${PROJECT_VERSION}")
 # The fused primal-dual kernels' square roots vectorise only without errno (their arguments are
 # ≥ 1, so errno could never be set).
 set_source_files_properties(src/nn/internal/fused_primal_dual.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

@@ -34,7 +34,7 @@
 #include "nn/internal/semantic_fusion_net.h"
 #include "nn/internal/training_step.h"
 #include "nn/reconstruction_model.h"
-#include "nn/scene_volumes.h"
+#include "pipeline/model_input.h"
 
 #include <sys/resource.h>
 #include <torch/torch.h>
@@ -202,7 +202,7 @@ int64_t ceilTo(int64_t v, int64_t m) { return (v + m - 1) / m * m; }
 /// The FLOPs reconstruct() spends on a scene: one forward per tile on the tile's core plus its
 /// margin (clipped to the padded scene), the tiling replicated from reconstruction_model.cpp.
 NetFlops inferenceFlops(const core::Grid& g, const nn::Reconstruction& r, const nn::ModelConfig& c) {
-  const int64_t m = c.levelMultiple(), K = c.numLabels();
+  const int64_t m = c.levelMultiple(), K = c.labels.numLabels();
   const int64_t pz = ceilTo(g.dims.z(), m), py = ceilTo(g.dims.y(), m), px = ceilTo(g.dims.x(), m);
   const int64_t tile = r.tile_voxels, margin = r.margin_voxels;
   if (tile == 0) return forwardFlops(1, pz, py, px, K, c.levels, c.iterations);
@@ -219,7 +219,7 @@ NetFlops inferenceFlops(const core::Grid& g, const nn::Reconstruction& r, const 
 
 nn::ModelConfig standardConfig() {
   nn::ModelConfig c;
-  c.classes = core::sscnetClasses();  // 11 classes + free space: K = 12
+  c.labels.classes = core::sscnetClasses();  // 11 classes + free space: K = 12
   c.fusion = nn::SensorFusion::kStandard;
   c.sensors = {"kinect"};
   return c;
@@ -229,7 +229,7 @@ nn::ModelConfig standardConfig() {
 
 int trainStep(int repeats, int conv_reps) {
   const nn::ModelConfig config = standardConfig();
-  const int64_t N = 4, D = 24, K = config.numLabels();
+  const int64_t N = 4, D = 24, K = config.labels.numLabels();
   std::printf("training step: batch %ld x K=%ld x %ld^3, %d levels x %d iterations, "
               "checkpoint_segment 10, %d threads, load %s\n",
               long(N), long(K), long(D), config.levels, config.iterations,
@@ -283,7 +283,7 @@ int trainStep(int repeats, int conv_reps) {
 
 int iteration(std::array<int, 3> dims, int repeats, int conv_reps) {
   const nn::ModelConfig config = standardConfig();
-  const int64_t K = config.numLabels(), L = config.levels, m = config.levelMultiple();
+  const int64_t K = config.labels.numLabels(), L = config.levels, m = config.levelMultiple();
   const int64_t nz = ceilTo(dims[2], m), ny = ceilTo(dims[1], m), nx = ceilTo(dims[0], m);
   std::printf("iteration: %ld x %ld x %ld = %.2f M voxels, K=%ld, %ld levels, %d threads, load %s\n",
               long(nx), long(ny), long(nz), double(nx * ny * nz) / 1e6, long(K), long(L),
@@ -338,7 +338,7 @@ int confidence(int64_t voxels, int repeats) {
   torch::manual_seed(0);
   nn::internal::SemanticFusionNet net(config);
   const int64_t side = std::max<int64_t>(8, int64_t(std::lround(std::cbrt(double(voxels)))));
-  const int64_t K = config.numLabels();
+  const int64_t K = config.labels.numLabels();
   nn::internal::SensorTensors sensor;
   sensor.data_term = torch::rand({1, K, side, side, side});
   sensor.features = torch::randn({1, 13, side, side, side});
@@ -382,11 +382,11 @@ std::array<int, 3> boxDims(double voxels) {
 int inference(std::array<int, 3> dims, int tile, int margin, double budget_gib, int conv_reps, int iterations) {
   nn::ModelConfig config = standardConfig();
   config.iterations = iterations;
-  const int K = config.numLabels();
-  nn::SceneVolumes scene;
+  const int K = config.labels.numLabels();
+  core::SceneVolumes scene;
   scene.grid.voxel_size_m = config.voxel_size_m;
   scene.grid.dims = Eigen::Vector3i(dims[0], dims[1], dims[2]);
-  scene.classes = config.classes;
+  scene.labels = config.labels;
   const int64_t V = scene.grid.numVoxels();
   std::printf("inference: %d x %d x %d = %.2f M voxels, K=%d, standard model, %d levels x %d "
               "iterations, %d threads, load %s\n",
@@ -395,7 +395,7 @@ int inference(std::array<int, 3> dims, int tile, int margin, double budget_gib, 
   const ConvThroughput thr = measureThroughput(K, conv_reps, 4, 48);
 
   // ~30 % of the voxels observed once, with a data term uniform in [-1, 1]; 0 elsewhere.
-  nn::SensorVolumes sensor;
+  core::SensorVolumes sensor;
   sensor.name = "kinect";
   sensor.data_term.assign(static_cast<size_t>(V * K), 0.f);
   sensor.count.assign(static_cast<size_t>(V), 0.f);
@@ -482,18 +482,16 @@ int marginCurve(const std::string& model_path, const std::string& dataset_dir, i
     std::printf("\n");
   }
   const core::Dataset dataset = io::openDataset(dataset_dir);
-  nn::SceneFusionSettings settings;
+  pipeline::ModelInputSettings settings;
   settings.voxel_size_m = c.voxel_size_m;
   settings.band_voxels = c.band_voxels;
   settings.features = c.fusion == nn::SensorFusion::kLearned;
   auto t0 = Clock::now();
-  const nn::SceneVolumes scene = nn::fuseScene(dataset, c.sensors, settings);
+  const core::SceneVolumes scene = pipeline::fuseModelInput(dataset, c.sensors, settings);
   std::printf("fused in %.1f s: grid %s (%.2f M voxels)\n", seconds(t0, Clock::now()),
               scene.grid.describe().c_str(), double(scene.grid.numVoxels()) / 1e6);
   model.checkCompatible(scene, "dataset '" + dataset_dir + "'");
-  std::vector<uint8_t> observed(static_cast<size_t>(scene.grid.numVoxels()), 0);
-  for (const auto& s : scene.sensors)
-    for (size_t v = 0; v < observed.size(); ++v) observed[v] |= s.count[v] > 0;
+  const std::vector<uint8_t> observed = scene.observed();
 
   nn::ReconstructOptions untiled_options;
   untiled_options.tile_voxels = 0;

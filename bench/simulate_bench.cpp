@@ -2,6 +2,7 @@
 // stereo-sgbm), against the floor of plain ray casting of the same views measured in the same
 // run. Usage: bench_simulate [--frames 100] [--repeats 3]
 #include "core/dataset.h"
+#include "core/timer.h"
 #include "io/native_dataset.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
@@ -11,7 +12,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -21,9 +21,6 @@
 using namespace semfuse;
 
 namespace {
-double seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
@@ -41,15 +38,15 @@ int main(int argc, char** argv) {
     const std::vector<std::string> models = {"perfect", "kinect", "stereo-sgbm"};
     std::vector<double> gen, render, simulate, write;
     for (int r = 0; r < repeats; ++r) {
-      auto t = std::chrono::steady_clock::now();
+      core::Stopwatch t;
       const sim::Scene scene = sim::generateRoom(1234);
       const sim::Renderer renderer(scene);
       sim::TrajectoryOptions topt;
       topt.num_poses = frames;
       const auto path = sim::generateTrajectory(scene, renderer, 99, topt);
-      gen.push_back(seconds(t));
+      gen.push_back(t.seconds());
 
-      t = std::chrono::steady_clock::now();
+      t = core::Stopwatch();
       for (const auto& model : models) {
         const sim::SensorSpec spec = sim::defaultSensorSpec(model, 320, 240);
         for (const auto& pose : path) {
@@ -59,12 +56,12 @@ int main(int argc, char** argv) {
             renderer.render(spec.intrinsics, pose);
         }
       }
-      render.push_back(seconds(t));
+      render.push_back(t.seconds());
 
-      t = std::chrono::steady_clock::now();
+      t = core::Stopwatch();
       core::Dataset ds;
       ds.name = "bench";
-      ds.classes = scene.classes;
+      ds.labels.classes = scene.classes;
       for (const auto& model : models) {
         const sim::SensorSpec spec = sim::defaultSensorSpec(model, 320, 240);
         std::vector<core::Frame> frames_out;
@@ -82,13 +79,13 @@ int main(int argc, char** argv) {
         auto shared = std::make_shared<std::vector<core::Frame>>(std::move(frames_out));
         ds.sensors.emplace_back(info, stamps, path, [shared](size_t i) { return (*shared)[i]; });
       }
-      simulate.push_back(seconds(t));
+      simulate.push_back(t.seconds());
 
       const std::string dir = (std::filesystem::temp_directory_path() / ("semfuse-bench-sim-" + std::to_string(r))).string();
       std::filesystem::remove_all(dir);
-      t = std::chrono::steady_clock::now();
+      t = core::Stopwatch();
       io::writeNativeDataset(ds, dir);
-      write.push_back(seconds(t));
+      write.push_back(t.seconds());
       std::filesystem::remove_all(dir);
     }
     const double total = median(gen) + median(simulate) + median(write);

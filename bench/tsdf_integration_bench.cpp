@@ -2,6 +2,7 @@
 // voxel size and truncation, measured in the same run. Frames are decoded before timing, so
 // only integration is measured. Usage:
 //   bench_tsdf_integration [DATASET=../shared/data/7scenes-50] [--repeats N] [--voxel-sizes 0.02,0.01]
+#include "core/timer.h"
 #include "core/tsdf_volume.h"
 #include "core/feature_volume.h"
 #include "fusion/feature_extractor.h"
@@ -13,7 +14,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -30,9 +30,6 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-double seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 }  // namespace
 
@@ -88,30 +85,30 @@ int main(int argc, char** argv) {
       std::vector<double> ours, peer;
       for (int r = 0; r < repeats; ++r) {
         core::TsdfVolume vol(grid, static_cast<float>(trunc));  // allocation outside the timing
-        const auto t0 = std::chrono::steady_clock::now();
+        const core::Stopwatch t0;
         for (const auto& f : frames) integrator.integrate(f, K, nullptr, &vol);
-        ours.push_back(seconds(t0, std::chrono::steady_clock::now()));
+        ours.push_back(t0.seconds());
 
         open3d::pipelines::integration::ScalableTSDFVolume o3d(
             vs, trunc, open3d::pipelines::integration::TSDFVolumeColorType::NoColor);
-        const auto t1 = std::chrono::steady_clock::now();
+        const core::Stopwatch t1;
         for (size_t i = 0; i < frames.size(); ++i)
           o3d.Integrate(o3d_frames[i], o3d_K, frames[i].T_world_camera.inverse().matrix());
-        peer.push_back(seconds(t1, std::chrono::steady_clock::now()));
+        peer.push_back(t1.seconds());
       }
       // The rest of semfuse's fusion on the same frames, against the plain TSDF above.
       std::vector<double> semantic_t, feature_t;
       const fusion::FeatureExtractor extractor(opt);
       for (int r = 0; r < repeats; ++r) {
-        core::SemanticVolume sem(grid, ds.numLabels());
+        core::SemanticVolume sem(grid, ds.labels.numLabels());
         core::TsdfVolume vol(grid, static_cast<float>(trunc));
-        auto t0 = std::chrono::steady_clock::now();
+        core::Stopwatch t0;
         for (const auto& f : frames) integrator.integrate(f, K, &sem, &vol);
-        semantic_t.push_back(seconds(t0, std::chrono::steady_clock::now()));
+        semantic_t.push_back(t0.seconds());
         core::FeatureVolume fv(grid);
-        t0 = std::chrono::steady_clock::now();
+        t0 = core::Stopwatch();
         for (const auto& f : frames) extractor.extract(f, K, 0, &fv);
-        feature_t.push_back(seconds(t0, std::chrono::steady_clock::now()));
+        feature_t.push_back(t0.seconds());
       }
       const double a = median(ours), b = median(peer);
       std::printf("%-8.3f %-16s %10.3f %10.1f %12lld\n", vs, "semfuse", a, frames.size() / a,

@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Real frames for integration tests (DESIGN.md §11); tests skip visibly without them, and fail
+# Real frames for integration tests (docs/dataset-format.md); tests skip visibly without them, and fail
 # when CI=true (tests/common/test_data.h).
 set(SEMFUSE_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Real test data")
 
@@ -30,12 +30,14 @@ semfuse_module_tests(mesh semfuse_mesh semfuse_io)
 semfuse_module_tests(viz semfuse_viz)
 semfuse_module_tests(eval semfuse_eval)
 semfuse_module_tests(sim semfuse_sim ${OpenCV_LIBS})
-semfuse_module_tests(nn semfuse_nn semfuse_io semfuse_eval semfuse_fusion ${TORCH_LIBRARIES})
-if(TARGET nn_tests)
-  add_dependencies(nn_tests semfuse)  # the trainer tests generate scenes with the CLI
-endif()
+semfuse_module_tests(nn semfuse_nn ${TORCH_LIBRARIES})
+semfuse_module_tests(pipeline semfuse_pipeline ${OpenCV_LIBS})
 # End-to-end tests drive the semfuse binary.
 semfuse_module_tests(apps semfuse_io semfuse_mesh semfuse_eval semfuse_sim)
 if(TARGET apps_tests)
   add_dependencies(apps_tests semfuse)
 endif()
+
+# Layering: LibTorch headers only in src/nn, tests/nn and bench_nn; src/nn includes no module
+# but core; the verbs include no torch header (docs/architecture.md).
+add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh ${PROJECT_SOURCE_DIR})

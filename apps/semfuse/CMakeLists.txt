@@ -1,7 +1,7 @@
 file(GLOB semfuse_cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(semfuse ${semfuse_cli_srcs})
 target_compile_definitions(semfuse PRIVATE SEMFUSE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(semfuse PRIVATE semfuse_core semfuse_io semfuse_fusion semfuse_mesh
+target_link_libraries(semfuse PRIVATE semfuse_pipeline semfuse_core semfuse_io semfuse_fusion semfuse_mesh
                       semfuse_sim semfuse_viz semfuse_eval semfuse_nn CLI11::CLI11)
 # The model the main command uses when --model is not given (docs/model.md).
 target_compile_definitions(semfuse PRIVATE SEMFUSE_DEFAULT_MODEL="${PROJECT_SOURCE_DIR}/models/default.pt")

@@ -7,7 +7,7 @@ namespace semfuse::cli {
 
 ProgressBar::ProgressBar(std::string label, size_t total, bool enabled)
     : label_(std::move(label)), total_(total), enabled_(enabled), tty_(isatty(fileno(stderr))),
-      start_(std::chrono::steady_clock::now()) {}
+      clock_() {}
 
 ProgressBar::~ProgressBar() {
   if (enabled_ && tty_ && !finished_) std::fputc('\n', stderr);
@@ -16,8 +16,7 @@ ProgressBar::~ProgressBar() {
 void ProgressBar::update(size_t done, const std::string& suffix) {
   if (!enabled_ || total_ == 0) return;
   const double frac = static_cast<double>(done) / static_cast<double>(total_);
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed = clock_.seconds();
   const double eta = done > 0 ? elapsed * (1 - frac) / frac : 0;
   if (tty_) {
     const int width = 30;
@@ -41,6 +40,19 @@ void ProgressBar::finish(const std::string& suffix) {
   update(total_, suffix);
   if (tty_) std::fputc('\n', stderr);
   finished_ = true;
+}
+
+pipeline::JobProgress TerminalProgress::callbacks() {
+  pipeline::JobProgress p;
+  p.stage = [this](const std::string& stage, size_t done, size_t total) {
+    auto& bar = bars_[stage];
+    if (!bar) bar = std::make_unique<ProgressBar>(stage, total, enabled_);
+    if (done == total) bar->finish(); else bar->update(done);
+  };
+  p.note = [this](const std::string& line) {
+    if (enabled_) std::fprintf(stderr, "%s\n", line.c_str());
+  };
+  return p;
 }
 
 }  // namespace semfuse::cli

@@ -2,7 +2,11 @@
 /// @file A terminal progress bar with rate and ETA, on stderr. On a terminal it redraws one
 /// line; otherwise (logs, CI) it prints a line every 10 %.
 
-#include <chrono>
+#include "core/timer.h"
+#include "pipeline/job_progress.h"
+
+#include <map>
+#include <memory>
 #include <string>
 
 namespace semfuse::cli {
@@ -21,7 +25,19 @@ class ProgressBar {
   bool tty_;
   bool finished_ = false;
   int last_decile_ = -1;
-  std::chrono::steady_clock::time_point start_;
+  core::Stopwatch clock_;
+};
+
+/// A pipeline::JobProgress on the terminal: one bar per stage, created on the stage's first
+/// report and finished when done reaches total; notes as lines on stderr. Silent when disabled.
+class TerminalProgress {
+ public:
+  explicit TerminalProgress(bool enabled) : enabled_(enabled) {}
+  pipeline::JobProgress callbacks();
+
+ private:
+  bool enabled_;
+  std::map<std::string, std::unique_ptr<ProgressBar>> bars_;
 };
 
 }  // namespace semfuse::cli

@@ -1,16 +1,15 @@
 // `semfuse render`: a picture of the meshes of a result directory (or of given PLY files).
 #include "commands.h"
 
-#include "core/error.h"
 #include "io/image_io.h"
 #include "io/ply.h"
+#include "io/result_summary.h"
 #include "viz/mesh_renderer.h"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
-#include <fstream>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -56,15 +55,7 @@ void runRender(const RenderArgs& a) {
   namespace fs = std::filesystem;
   std::vector<std::string> files = a.meshes;
   if (!a.input.empty()) {
-    const std::string summary_path = a.input + "/summary.json";
-    std::ifstream in(summary_path);
-    if (!in) throw core::IoError(summary_path, "cannot open (is --input a semfuse result directory?)");
-    nlohmann::json summary;
-    try {
-      summary = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-      throw core::IoError(summary_path, std::string("invalid JSON: ") + e.what());
-    }
+    const nlohmann::json summary = io::readSummary(a.input);
     for (const auto& m : summary.at("meshes")) {
       const bool is_tsdf = m.at("label") == "tsdf";
       if ((a.what == "tsdf") == is_tsdf) files.push_back(a.input + "/" + m.at("file").get<std::string>());

@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "nn/trainer.h"
+#include "pipeline/training_data.h"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -28,17 +29,18 @@ struct TrainArgs {
 
 void runTrain(TrainArgs a, const CLI::App& cmd) {
   nn::setComputeThreads(a.threads);
-  auto load_progress = [&](const std::string& scene, size_t done, size_t total) {
-    if (!a.quiet && !scene.empty())
-      std::fprintf(stderr, "loading scenes: %zu/%zu %s (fusing on first use, then cached)\n", done + 1,
-                   total, scene.c_str());
-  };
+  const nn::TrainingSceneLoader load = pipeline::trainingSceneLoader(
+      [&](const std::string& scene, size_t done, size_t total) {
+        if (!a.quiet && !scene.empty())
+          std::fprintf(stderr, "loading scenes: %zu/%zu %s (fusing on first use, then cached)\n",
+                       done + 1, total, scene.c_str());
+      });
   std::unique_ptr<nn::Trainer> trainer;
   if (a.resume) {
     if (!std::filesystem::exists(a.out))
       throw core::IoError(a.out, "no checkpoint to resume from");
     const int epochs = cmd.count("--epochs") ? a.options.epochs : 0;
-    trainer = std::make_unique<nn::Trainer>(nn::Trainer::resume(a.out, epochs, load_progress));
+    trainer = std::make_unique<nn::Trainer>(nn::Trainer::resume(a.out, epochs, load));
     if (!a.quiet)
       std::fprintf(stderr, "resuming %s after epoch %d of %d\n", a.out.c_str(), trainer->epochsDone(),
                    trainer->options().epochs);
@@ -50,7 +52,7 @@ void runTrain(TrainArgs a, const CLI::App& cmd) {
     a.options.fusion = a.fusion == "auto" ? (a.features.empty() ? nn::SensorFusion::kStandard
                                                                 : nn::SensorFusion::kLearned)
                                           : nn::parseSensorFusion(a.fusion);
-    trainer = std::make_unique<nn::Trainer>(a.options, load_progress);
+    trainer = std::make_unique<nn::Trainer>(a.options, load);
   }
   const nn::TrainingOptions& o = trainer->options();
   if (!a.quiet)

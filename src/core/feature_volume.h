@@ -1,6 +1,6 @@
 #pragma once
-/// @file Per-voxel features of one sensor's raw data (DESIGN.md §3, paper §3.1), the input of
-/// that sensor's confidence network.
+/// @file Per-voxel features of one sensor's raw data (docs/method.md §3, paper §3.1), the input
+/// of that sensor's confidence network.
 
 #include "core/grid.h"
 
@@ -18,6 +18,17 @@ namespace semfuse::core {
 /// Features 0–10 are averaged over the frames that observe the voxel (the updates counted by
 /// SemanticVolume::count).
 constexpr int kNumFeatures = 13;
+
+/// A contiguous group of the features: the paper's ablation groups d, g and n.
+struct FeatureGroup {
+  const char* name;  ///< "d", "g", "n" (as in --features d,g,n)
+  int first;         ///< index of its first feature
+  int size;
+};
+constexpr FeatureGroup kDepthPatchFeatures{"d", 0, 9};  ///< the 3×3 depth patch
+constexpr FeatureGroup kGradientFeatures{"g", 9, 2};    ///< gradient-norm mean and std
+constexpr FeatureGroup kNccFeatures{"n", 11, 2};        ///< stereo NCC mean and std
+static_assert(kNccFeatures.first + kNccFeatures.size == kNumFeatures, "groups cover the features");
 
 struct FeatureVolume {
   Grid grid;

@@ -41,14 +41,14 @@ double ratio(int64_t num, int64_t den) { return den > 0 ? static_cast<double>(nu
 }  // namespace
 
 VolumeMetrics evaluateVolumes(const core::LabelVolume& pred, const core::LabelVolume& gt,
-                              const std::vector<std::string>& classes,
+                              const core::LabelSet& labels,
                               const std::vector<uint8_t>* observed) {
   if (!(pred.grid == gt.grid))
     throw std::invalid_argument("evaluateVolumes: prediction grid (" + pred.grid.describe() +
                                 ") differs from the ground-truth grid (" + gt.grid.describe() + ")");
   if (observed && observed->size() != gt.labels.size())
     throw std::invalid_argument("evaluateVolumes: observed mask size does not match the grid");
-  const int free_label = static_cast<int>(classes.size());
+  const int free_label = labels.freeLabel();
   const int C = free_label;
   VolumeMetrics m;
   std::vector<int64_t> inter(C, 0), gt_count(C, 0), pred_count(C, 0);
@@ -84,7 +84,7 @@ VolumeMetrics evaluateVolumes(const core::LabelVolume& pred, const core::LabelVo
   int iou_classes = 0;
   for (int c = 0; c < C; ++c) {
     ClassScore s;
-    s.name = classes[c];
+    s.name = labels.classes[static_cast<size_t>(c)];
     s.gt_voxels = gt_count[c];
     s.pred_voxels = pred_count[c];
     const int64_t uni = gt_count[c] + pred_count[c] - inter[c];

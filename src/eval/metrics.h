@@ -2,6 +2,7 @@
 /// @file Reconstruction metrics against a ground-truth label volume (DESIGN.md §7;
 /// definitions in docs/metrics.md).
 
+#include "core/label_set.h"
 #include "core/label_volume.h"
 #include "core/triangle_mesh.h"
 
@@ -33,11 +34,11 @@ struct VolumeMetrics {
 };
 
 /// Compares `pred` with `gt` voxel by voxel; both must share the grid (std::invalid_argument
-/// otherwise). `num_labels` is K (free = K − 1); GT voxels labelled kUnknownLabel are
+/// otherwise). Labels index `labels` (free = K − 1); GT voxels labelled kUnknownLabel are
 /// excluded everywhere; a predicted kUnknownLabel (unobserved) counts as wrong. `observed`
 /// (optional, per voxel) marks voxels inside the band of at least one observation.
 VolumeMetrics evaluateVolumes(const core::LabelVolume& pred, const core::LabelVolume& gt,
-                              const std::vector<std::string>& classes,
+                              const core::LabelSet& labels,
                               const std::vector<uint8_t>* observed = nullptr);
 
 struct MeshMetrics {

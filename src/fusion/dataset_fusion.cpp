@@ -1,17 +1,46 @@
 #include "fusion/dataset_fusion.h"
 
+#include "core/timer.h"
 #include "fusion/scene_bounds.h"
 
-#include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 namespace semfuse::fusion {
 
-namespace {
-double since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+SceneGrid chooseSceneGrid(const core::Dataset& dataset,
+                          const std::vector<const core::SensorStream*>& streams,
+                          const DatasetFusionOptions& options, const ProgressFn& progress) {
+  SceneGrid out;
+  const core::Stopwatch clock;
+  const double vs = options.voxel_size_m;
+  if (options.grid) {
+    out.grid = *options.grid;
+    out.source = "grid";
+  } else if (options.bounds_m) {
+    out.grid = core::Grid::fromBounds(options.bounds_m->first, options.bounds_m->second, vs);
+    out.source = "given";
+  } else if (dataset.ground_truth &&
+             std::abs(dataset.ground_truth->grid.voxel_size_m - vs) < 1e-9 * vs) {
+    out.grid = dataset.ground_truth->grid;
+    out.source = "ground truth";
+  } else if (dataset.bounds_m) {
+    out.grid = core::Grid::fromBounds(dataset.bounds_m->first, dataset.bounds_m->second, vs);
+    out.source = "dataset";
+  } else {
+    if (progress) progress("bounds", 0, 1);
+    BoundsOptions bo;
+    bo.min_depth_m = options.integrator.min_depth_m;
+    bo.max_depth_m = options.integrator.max_depth_m;
+    bo.margin_m = 2 * options.integrator.band_voxels * vs;
+    const auto bounds = estimateSceneBounds(streams, bo);
+    out.grid = core::Grid::fromBounds(bounds.first, bounds.second, vs);
+    out.source = "estimated";
+    if (progress) progress("bounds", 1, 1);
+    out.seconds = clock.seconds();
+  }
+  return out;
 }
-}  // namespace
 
 DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptions& options,
                           const ProgressFn& progress) {
@@ -30,43 +59,37 @@ DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptio
     out.sensor_names.push_back(s->info().name);
   }
 
-  const auto t0 = std::chrono::steady_clock::now();
-  std::pair<Eigen::Vector3d, Eigen::Vector3d> bounds;
-  if (options.grid) {
-    out.bounds_source = "grid";
-  } else if (options.bounds_m) {
-    bounds = *options.bounds_m;
-    out.bounds_source = "given";
-  } else if (dataset.bounds_m) {
-    bounds = *dataset.bounds_m;
-    out.bounds_source = "dataset";
-  } else {
-    if (progress) progress("bounds", 0, 1);
-    BoundsOptions bo;
-    bo.min_depth_m = options.integrator.min_depth_m;
-    bo.max_depth_m = options.integrator.max_depth_m;
-    bo.margin_m = 2 * options.integrator.band_voxels * options.voxel_size_m;
-    bounds = estimateSceneBounds(streams, bo);
-    out.bounds_source = "estimated";
-    if (progress) progress("bounds", 1, 1);
-  }
-  out.bounds_seconds = since(t0);
-
-  const core::Grid grid =
-      options.grid ? *options.grid
-                   : core::Grid::fromBounds(bounds.first, bounds.second, options.voxel_size_m);
-  out.fuser = std::make_unique<MultiSensorFuser>(grid, dataset.numLabels(), out.sensor_names,
-                                                 options.integrator);
+  const SceneGrid grid = chooseSceneGrid(dataset, streams, options, progress);
+  out.bounds_source = grid.source;
+  out.bounds_seconds = grid.seconds;
+  out.fuser = std::make_unique<MultiSensorFuser>(grid.grid, dataset.labels.numLabels(),
+                                                 out.sensor_names, options.integrator);
   if (options.features) out.fuser->enableFeatures();
   for (size_t s = 0; s < streams.size(); ++s) {
-    const auto t1 = std::chrono::steady_clock::now();
+    const core::Stopwatch clock;
     const std::string& name = out.sensor_names[s];
     out.fuser->integrateStream(s, *streams[s], [&](size_t done, size_t total) {
       if (progress) progress(name, done, total);
     });
-    out.integrate_seconds.push_back(since(t1));
+    out.integrate_seconds.push_back(clock.seconds());
   }
   return out;
+}
+
+core::SceneVolumes sceneVolumes(const MultiSensorFuser& fuser, const core::LabelSet& labels) {
+  core::SceneVolumes scene;
+  scene.grid = fuser.grid();
+  scene.labels = labels;
+  for (size_t s = 0; s < fuser.numSensors(); ++s) {
+    core::SensorVolumes v;
+    v.name = fuser.sensorName(s);
+    v.data_term = fuser.semantic(s).normalisedDataTerm();
+    const auto& count = fuser.semantic(s).count;
+    v.count.assign(count.begin(), count.end());
+    if (fuser.featuresEnabled()) v.features = fuser.features(s).features();
+    scene.sensors.push_back(std::move(v));
+  }
+  return scene;
 }
 
 }  // namespace semfuse::fusion

@@ -1,7 +1,9 @@
 #pragma once
-/// @file Fusing a whole dataset: sensor selection, grid from bounds, integration of all frames.
+/// @file Fusing a whole dataset: sensor selection, the scene's grid, integration of all frames,
+/// and the per-sensor volumes handed to the networks.
 
 #include "core/dataset.h"
+#include "core/scene_volumes.h"
 #include "fusion/multi_sensor_fuser.h"
 
 #include <Eigen/Core>
@@ -16,11 +18,9 @@ namespace semfuse::fusion {
 struct DatasetFusionOptions {
   double voxel_size_m = 0.05;
   std::vector<std::string> sensors;  ///< empty: all sensors of the dataset
-  /// Explicit scene bounds (min, max corners, world metres); else the dataset's own bounds,
-  /// else estimated from the frames (estimateSceneBounds).
+  /// Explicit scene bounds (min, max corners, world metres); see chooseSceneGrid.
   std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds_m;
-  /// Fuse on exactly this grid (e.g. the ground truth's, so that training targets align voxel
-  /// for voxel); overrides voxel_size_m and the bounds.
+  /// Fuse on exactly this grid; overrides voxel_size_m and the bounds.
   std::optional<core::Grid> grid;
   IntegratorOptions integrator;
   bool features = false;  ///< also extract the per-voxel sensor features (FeatureExtractor)
@@ -30,10 +30,27 @@ struct DatasetFusionOptions {
 /// of `total` units.
 using ProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
 
+struct SceneGrid {
+  core::Grid grid;
+  /// Where it came from: "grid" (given), "given" (bounds), "ground truth", "dataset" (its
+  /// stored bounds) or "estimated" (from the frames).
+  std::string source;
+  double seconds = 0;  ///< spent estimating bounds (0 otherwise)
+};
+
+/// The one rule that decides the grid of a scene, for every verb: options.grid if given; else
+/// the box options.bounds_m at options.voxel_size_m; else the ground truth's grid when the
+/// dataset has one at this voxel size (so that training targets and metrics align voxel for
+/// voxel); else the dataset's stored bounds; else bounds estimated from the frames of
+/// `streams` (estimateSceneBounds, trimmed quantiles, padded by two bands).
+SceneGrid chooseSceneGrid(const core::Dataset& dataset,
+                          const std::vector<const core::SensorStream*>& streams,
+                          const DatasetFusionOptions& options, const ProgressFn& progress = {});
+
 struct DatasetFusion {
   std::unique_ptr<MultiSensorFuser> fuser;
   std::vector<std::string> sensor_names;
-  std::string bounds_source;  ///< "given", "dataset" or "estimated"
+  std::string bounds_source;  ///< SceneGrid::source
   double bounds_seconds = 0;
   std::vector<double> integrate_seconds;  ///< per sensor
 };
@@ -43,5 +60,9 @@ struct DatasetFusion {
 /// loading (core::IoError naming the file) propagate.
 DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptions& options,
                           const ProgressFn& progress = {});
+
+/// The fuser's per-sensor volumes as the networks take them (mean data terms, counts, and the
+/// features when the fuser extracted them), with the label set; no ground truth attached.
+core::SceneVolumes sceneVolumes(const MultiSensorFuser& fuser, const core::LabelSet& labels);
 
 }  // namespace semfuse::fusion

@@ -15,7 +15,7 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 #include "io/image_io.h"
 #include "io/internal/cv_image.h"
 #include "io/internal/files.h"
@@ -340,7 +340,7 @@ core::Dataset readNativeDataset(const std::string& dir) {
   for (const json& c : classes) {
     if (!c.is_string() || c.get<std::string>().empty())
       top.fail("classes", "must hold non-empty strings");
-    dataset.classes.push_back(c.get<std::string>());
+    dataset.labels.classes.push_back(c.get<std::string>());
   }
   if (top.has("bounds")) {
     const JsonFields b(top.get("bounds"), json_path, "bounds");
@@ -387,7 +387,7 @@ core::Dataset readNativeDataset(const std::string& dir) {
       s.fail("depth_scale", "is too small (depth would overflow)");
     layout->width = info.intrinsics.width;
     layout->height = info.intrinsics.height;
-    layout->num_classes = dataset.classes.size();
+    layout->num_classes = dataset.labels.classes.size();
     internal::requireDirectory(layout->folder);
     internal::requireDirectory(layout->folder / "depth");
     for (int ci = 0; ci < kNumChannels; ++ci)
@@ -406,7 +406,7 @@ core::Dataset readNativeDataset(const std::string& dir) {
   if (top.has("ground_truth")) {
     const std::string gt = top.string("ground_truth");
     if (!isSafeRelativeFolder(gt)) top.fail("ground_truth", "must be a relative path");
-    dataset.ground_truth = readGroundTruth((root / gt).string(), dataset.numLabels());
+    dataset.ground_truth = readGroundTruth((root / gt).string(), dataset.labels.numLabels());
   }
   return dataset;
 }
@@ -470,9 +470,9 @@ void checkWritable(const core::Dataset& d) {
   auto fail = [](const std::string& why) {
     throw std::invalid_argument("writeNativeDataset: " + why);
   };
-  if (d.classes.empty() || d.classes.size() > kMaxClasses)
+  if (d.labels.classes.empty() || d.labels.classes.size() > kMaxClasses)
     fail("the dataset needs 1 to " + std::to_string(kMaxClasses) + " classes, has " +
-         std::to_string(d.classes.size()));
+         std::to_string(d.labels.classes.size()));
   if (d.sensors.empty()) fail("the dataset has no sensors");
   std::set<std::string> names;
   for (const core::SensorStream& s : d.sensors) {
@@ -510,7 +510,7 @@ void writeNativeDataset(const core::Dataset& dataset, const std::string& dir, do
   std::error_code ec;
   if (fs::exists(dir, ec)) throw core::IoError(dir, "already exists (refusing to overwrite)");
 
-  StagingDirectory staging(dir, /*replace_existing=*/false);
+  core::StagingDirectory staging(dir, /*replace_existing=*/false);
   size_t total = 0, done = 0;
   for (const core::SensorStream& s : dataset.sensors) total += s.size();
 
@@ -518,7 +518,7 @@ void writeNativeDataset(const core::Dataset& dataset, const std::string& dir, do
   doc["format"] = kFormatName;
   doc["version"] = kFormatVersion;
   doc["name"] = dataset.name;
-  doc["classes"] = dataset.classes;
+  doc["classes"] = dataset.labels.classes;
   if (dataset.bounds_m) {
     const auto& [lo, hi] = *dataset.bounds_m;
     doc["bounds"] = {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}};
@@ -545,14 +545,14 @@ void writeNativeDataset(const core::Dataset& dataset, const std::string& dir, do
                                       channelFolder(c) + " image, unlike frame 0");
         if (!present[ci]) continue;
         if (c == Channel::kLabels)
-          checkPixelLabels(f.labels, dataset.classes.size(), [&](const std::string& why) {
+          checkPixelLabels(f.labels, dataset.labels.classes.size(), [&](const std::string& why) {
             throw std::invalid_argument(what + ": " + why);
           });
         if (c == Channel::kLabelProbs &&
-            f.label_probs.channels() != static_cast<int>(dataset.classes.size()))
+            f.label_probs.channels() != static_cast<int>(dataset.labels.classes.size()))
           throw std::invalid_argument(
               what + ": label_probs has " + std::to_string(f.label_probs.channels()) +
-              " channels, expected one per class (" + std::to_string(dataset.classes.size()) + ")");
+              " channels, expected one per class (" + std::to_string(dataset.labels.classes.size()) + ")");
         writeFrameChannel(out, c, i, f);
       }
     };
@@ -598,7 +598,7 @@ void writeNativeDataset(const core::Dataset& dataset, const std::string& dir, do
       for (int k = 0; k < 16; ++k) trajectory += " " + internal::formatExact(m(k / 4, k % 4));
       trajectory += "\n";
     }
-    writeTextFile(
+    core::writeTextFile(
         (out / kTrajectoryFile).string(),
         "# timestamp_s, then camera-to-world 4x4 row-major (m00 m01 ... m33)\n" + trajectory);
 
@@ -620,10 +620,10 @@ void writeNativeDataset(const core::Dataset& dataset, const std::string& dir, do
   if (dataset.ground_truth) {
     const core::LabelVolume& gt = *dataset.ground_truth;
     for (uint8_t l : gt.labels)
-      if (l >= dataset.numLabels() && l != core::kUnknownLabel)
+      if (l >= dataset.labels.numLabels() && l != core::kUnknownLabel)
         throw std::invalid_argument("writeNativeDataset: ground truth holds label " +
                                     std::to_string(l) + ", but the dataset has " +
-                                    std::to_string(dataset.numLabels()) + " labels");
+                                    std::to_string(dataset.labels.numLabels()) + " labels");
     NpzWriter npz;
     const Eigen::Vector3i& n = gt.grid.dims;
     npz.add("labels", {n.z(), n.y(), n.x()}, gt.labels);
@@ -633,7 +633,7 @@ void writeNativeDataset(const core::Dataset& dataset, const std::string& dir, do
     npz.write(staging.file(kGroundTruthFile));
     doc["ground_truth"] = kGroundTruthFile;
   }
-  writeTextFile(staging.file(kDatasetFile), doc.dump(2) + "\n");
+  core::writeTextFile(staging.file(kDatasetFile), doc.dump(2) + "\n");
   staging.commit();
 }
 

@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 
 // The .npy format is specified in numpy's numpy/lib/format.py ("NEP 1"): magic "\x93NUMPY",
 // a major/minor version byte pair, a little-endian header length (uint16 in 1.0, uint32 in
@@ -359,7 +359,7 @@ void NpzWriter::write(const std::string& path) const {
   files.reserve(arrays_.size());
   for (const auto& [name, array] : arrays_) files.emplace_back(name + ".npy", encodeNpy(array));
 
-  writeAtomically(path, [&](const std::string& tmp) {
+  core::writeAtomically(path, [&](const std::string& tmp) {
     if (files.empty()) {
       // libzip deletes an archive without entries instead of writing it; an empty zip is just
       // the 22-byte end-of-central-directory record (PKWARE APPNOTE 4.3.16), all counts zero.

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "core/error.h"
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 
 // Format: Greg Turk's PLY description (paulbourke.net/dataformats/ply). We write the subset
 // every mesh viewer reads (float x y z, optional uchar red green blue, faces as a uchar-counted
@@ -336,7 +336,7 @@ void writePly(const std::string& path, const core::TriangleMesh& mesh) {
     p += sizeof(idx);
   }
 
-  writeAtomically(path, [&](const std::string& tmp) {
+  core::writeAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out)
       throw core::IoError(path, "cannot open for writing: " + std::string(std::strerror(errno)));

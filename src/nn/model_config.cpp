@@ -1,5 +1,7 @@
 #include "nn/model_config.h"
 
+#include "core/feature_volume.h"
+
 #include <sstream>
 #include <stdexcept>
 
@@ -11,9 +13,9 @@ FeatureSelection FeatureSelection::parse(const std::string& groups) {
   std::string item;
   int n = 0;
   while (std::getline(ss, item, ',')) {
-    if (item == "d") f.depth = true;
-    else if (item == "g") f.gradient = true;
-    else if (item == "n") f.ncc = true;
+    if (item == core::kDepthPatchFeatures.name) f.depth = true;
+    else if (item == core::kGradientFeatures.name) f.gradient = true;
+    else if (item == core::kNccFeatures.name) f.ncc = true;
     else if (item == "count") f.log_count = true;
     else
       throw std::invalid_argument("unknown feature group '" + item +
@@ -32,19 +34,22 @@ std::string FeatureSelection::toString() const {
     if (!s.empty()) s += ",";
     s += name;
   };
-  add(depth, "d");
-  add(gradient, "g");
-  add(ncc, "n");
+  add(depth, core::kDepthPatchFeatures.name);
+  add(gradient, core::kGradientFeatures.name);
+  add(ncc, core::kNccFeatures.name);
   add(log_count, "count");
   return s;
 }
 
 std::vector<int> FeatureSelection::featureIndices() const {
   std::vector<int> idx;
-  if (depth)
-    for (int i = 0; i < 9; ++i) idx.push_back(i);
-  if (gradient) idx.insert(idx.end(), {9, 10});
-  if (ncc) idx.insert(idx.end(), {11, 12});
+  auto add = [&](bool on, const core::FeatureGroup& group) {
+    if (!on) return;
+    for (int i = 0; i < group.size; ++i) idx.push_back(group.first + i);
+  };
+  add(depth, core::kDepthPatchFeatures);
+  add(gradient, core::kGradientFeatures);
+  add(ncc, core::kNccFeatures);
   return idx;
 }
 
@@ -53,7 +58,7 @@ int FeatureSelection::numInputs() const {
 }
 
 void ModelConfig::validate() const {
-  if (classes.empty()) throw std::invalid_argument("model config: no classes");
+  if (labels.classes.empty()) throw std::invalid_argument("model config: no classes");
   if (sensors.empty()) throw std::invalid_argument("model config: no sensors");
   if (levels < 1 || levels > 6) throw std::invalid_argument("model config: levels must be in [1, 6]");
   if (iterations < 0) throw std::invalid_argument("model config: iterations must be >= 0");
@@ -80,7 +85,7 @@ SensorFusion parseSensorFusion(const std::string& s) {
 }
 
 nlohmann::json toJson(const ModelConfig& c) {
-  return {{"classes", c.classes},
+  return {{"classes", c.labels.classes},
           {"fusion", toString(c.fusion)},
           {"sensors", c.sensors},
           {"features", c.features.numInputs() ? c.features.toString() : ""},
@@ -101,7 +106,7 @@ ModelConfig modelConfigFromJson(const nlohmann::json& j) {
     return j.at(name);
   };
   try {
-    c.classes = field("classes").get<std::vector<std::string>>();
+    c.labels.classes = field("classes").get<std::vector<std::string>>();
     c.fusion = parseSensorFusion(field("fusion").get<std::string>());
     c.sensors = field("sensors").get<std::vector<std::string>>();
     const std::string features = field("features").get<std::string>();

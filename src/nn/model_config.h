@@ -2,6 +2,8 @@
 /// @file What a trained model is: its label set, sensors, feature groups and solver settings.
 /// Torch-free; stored as JSON inside every checkpoint (docs/model.md).
 
+#include "core/label_set.h"
+
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -35,8 +37,8 @@ enum class SensorFusion {
 };
 
 struct ModelConfig {
-  /// Semantic classes (free space excluded); the network has K = classes.size() + 1 labels.
-  std::vector<std::string> classes;
+  /// The label set; the network has K = labels.numLabels() channels.
+  core::LabelSet labels;
   SensorFusion fusion = SensorFusion::kStandard;
   /// The sensors the model was trained with, in input order (learned models need exactly these).
   std::vector<std::string> sensors;
@@ -52,7 +54,6 @@ struct ModelConfig {
   double voxel_size_m = 0.05;
   double band_voxels = 2.0;
 
-  int numLabels() const { return static_cast<int>(classes.size()) + 1; }
   int levelMultiple() const { return 1 << (levels - 1); }
   /// Throws std::invalid_argument on an impossible configuration.
   void validate() const;

@@ -1,8 +1,9 @@
 #include "nn/reconstruction_model.h"
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/feature_volume.h"
 #include "core/memory.h"
-#include "io/atomic_file.h"
 #include "nn/internal/fused_primal_dual.h"
 #include "nn/internal/model_impl.h"
 
@@ -40,15 +41,15 @@ torch::Tensor toTensor(const std::vector<float>& data, const core::Grid& g, int6
 
 namespace internal {
 
-std::vector<SensorTensors> sceneTensors(const SemanticFusionNetImpl& net, const SceneVolumes& scene) {
+std::vector<SensorTensors> sceneTensors(const SemanticFusionNetImpl& net, const core::SceneVolumes& scene) {
   const ModelConfig& c = net.config();
   std::vector<SensorTensors> out;
   for (const auto& name : c.sensors) {
     const int s = scene.findSensor(name);
     if (s < 0) throw core::ModelError("the model needs sensor '" + name + "', which the scene lacks");
-    const SensorVolumes& v = scene.sensors[static_cast<size_t>(s)];
+    const core::SensorVolumes& v = scene.sensors[static_cast<size_t>(s)];
     SensorTensors t;
-    t.data_term = toTensor(v.data_term, scene.grid, scene.numLabels());
+    t.data_term = toTensor(v.data_term, scene.grid, scene.labels.numLabels());
     t.count = toTensor(v.count, scene.grid, 1);
     if (c.fusion == SensorFusion::kLearned) {
       if (v.features.empty())
@@ -78,7 +79,7 @@ void writeCheckpoint(const std::string& path, SemanticFusionNetImpl& net,
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent))
     throw core::IoError(path, "directory " + parent.string() + " does not exist");
-  io::writeAtomically(path, [&](const std::string& tmp) {
+  core::writeAtomically(path, [&](const std::string& tmp) {
     torch::serialize::OutputArchive archive;
     archive.write("magic", jsonTensor(kMagic));
     archive.write("format", torch::tensor(kCheckpointFormat));
@@ -188,16 +189,12 @@ void ReconstructionModel::useSensors(const std::vector<std::string>& sensors) {
   }
 }
 
-void ReconstructionModel::checkCompatible(const SceneVolumes& scene, const std::string& what) const {
+void ReconstructionModel::checkCompatible(const core::SceneVolumes& scene, const std::string& what) const {
   const ModelConfig& c = config();
-  if (scene.numLabels() != c.numLabels())
-    throw core::ModelError(what + " has K = " + std::to_string(scene.numLabels()) +
-                           " labels, the model K = " + std::to_string(c.numLabels()) +
-                           " (it was trained on other classes)");
-  for (size_t i = 0; i < c.classes.size(); ++i)
-    if (scene.classes[i] != c.classes[i])
-      throw core::ModelError(what + ": class " + std::to_string(i) + " is '" + scene.classes[i] +
-                             "', the model's is '" + c.classes[i] + "'");
+  const std::string labels = scene.labels.mismatch(c.labels);
+  if (!labels.empty())
+    throw core::ModelError(what + " does not have the model's classes: " + labels +
+                           " (the model was trained on other classes)");
   for (const auto& name : c.sensors) {
     const int s = scene.findSensor(name);
     if (s < 0) {
@@ -217,7 +214,7 @@ void ReconstructionModel::checkCompatible(const SceneVolumes& scene, const std::
 
 uint64_t ReconstructionModel::inferenceBytesPerVoxel() const {
   const ModelConfig& c = config();
-  const uint64_t K = static_cast<uint64_t>(c.numLabels());
+  const uint64_t K = static_cast<uint64_t>(c.labels.numLabels());
   const uint64_t S = c.sensors.size();
   // Every sensor's input channels (data term, features, count), plus: with the fused kernels
   // (K ≤ 32), the solver's state (u, ū, λ, the 3K dual, f̃: ~6 K floats, coarser levels 1/8
@@ -229,13 +226,13 @@ uint64_t ReconstructionModel::inferenceBytesPerVoxel() const {
   return 4 * (network + S * (K + 14 + 1));
 }
 
-Reconstruction ReconstructionModel::reconstruct(const SceneVolumes& scene,
+Reconstruction ReconstructionModel::reconstruct(const core::SceneVolumes& scene,
                                                 const ReconstructOptions& options) const {
   scene.validate();
   checkCompatible(scene, "the scene");
   auto& net = *impl_->net;
   const ModelConfig& c = config();
-  const int64_t K = c.numLabels(), m = c.levelMultiple();
+  const int64_t K = c.labels.numLabels(), m = c.levelMultiple();
   torch::InferenceMode inference;
 
   // Whole-scene tensors, zero-padded (= unobserved) to the level multiple.

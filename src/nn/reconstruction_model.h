@@ -4,7 +4,7 @@
 
 #include "core/label_volume.h"
 #include "nn/model_config.h"
-#include "nn/scene_volumes.h"
+#include "core/scene_volumes.h"
 
 #include <nlohmann/json.hpp>
 
@@ -72,9 +72,9 @@ class ReconstructionModel {
 
   /// Throws core::ModelError (mentioning `what`, e.g. the dataset) when the scene's classes or
   /// sensors do not match the model, or a learned model lacks the features it needs.
-  void checkCompatible(const SceneVolumes& scene, const std::string& what) const;
+  void checkCompatible(const core::SceneVolumes& scene, const std::string& what) const;
   /// Runs the model on the whole scene (padded to the level multiple, tiled if needed).
-  Reconstruction reconstruct(const SceneVolumes& scene, const ReconstructOptions& options = {}) const;
+  Reconstruction reconstruct(const core::SceneVolumes& scene, const ReconstructOptions& options = {}) const;
   /// Estimated peak bytes per voxel of inference (used to choose tiles).
   uint64_t inferenceBytesPerVoxel() const;
 

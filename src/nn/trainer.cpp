@@ -1,9 +1,8 @@
 #include "nn/trainer.h"
 
+#include "core/atomic_file.h"
 #include "core/error.h"
-#include "eval/metrics.h"
-#include "io/atomic_file.h"
-#include "io/dataset_reader.h"
+#include "core/random.h"
 #include "nn/internal/model_impl.h"
 #include "nn/internal/training_step.h"
 
@@ -11,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <random>
 #include <sstream>
 
@@ -21,26 +19,6 @@ namespace fs = std::filesystem;
 using internal::SensorTensors;
 
 namespace {
-
-uint64_t splitMix(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-std::vector<std::string> splitScenes(const std::string& data_dir, const std::string& part) {
-  const std::string path = data_dir + "/splits.json";
-  std::ifstream in(path);
-  if (!in) throw core::IoError(path, "cannot open (is --data a `semfuse simulate` output?)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-    return j.at(part).get<std::vector<std::string>>();
-  } catch (const nlohmann::json::exception& e) {
-    throw core::IoError(path, std::string("invalid splits file: ") + e.what());
-  }
-}
 
 /// A training scene as tensors: the model's sensors and the ground truth (−1 = unknown).
 struct SceneTensors {
@@ -56,13 +34,6 @@ torch::Tensor groundTruthTensor(const core::LabelVolume& gt) {
                         .to(torch::kInt64);
   t.masked_fill_(t == core::kUnknownLabel, -1);
   return t;
-}
-
-std::vector<uint8_t> observedMask(const SceneVolumes& scene) {
-  std::vector<uint8_t> obs(static_cast<size_t>(scene.grid.numVoxels()), 0);
-  for (const auto& s : scene.sensors)
-    for (size_t v = 0; v < obs.size(); ++v) obs[v] |= s.count[v] > 0;
-  return obs;
 }
 
 /// Pads the spatial dims of every tensor at their end to at least `size` (zeros: unobserved;
@@ -138,47 +109,30 @@ struct Trainer::Impl {
   std::unique_ptr<ReconstructionModel> model;
   std::unique_ptr<torch::optim::Adam> optimizer;
   std::vector<SceneTensors> train;
-  std::vector<SceneVolumes> val;
+  std::function<ValidationScores(const ReconstructionModel&)> validator;
+  size_t num_val = 0;
   std::vector<EpochRecord> log;
   int epochs_done = 0;
 
   internal::SemanticFusionNetImpl& net() { return *model->impl().net; }
   const internal::SemanticFusionNetImpl& net() const { return *model->impl().net; }
 
-  void load(const LoadProgressFn& progress) {
+  void load(const TrainingSceneLoader& loader) {
     const TrainingOptions& o = options;
     if (o.sensors.empty()) throw std::invalid_argument("training needs at least one sensor");
     if (o.lr_decay_every < 0 || !(o.lr_decay > 0) || o.lr_decay > 1)
       throw std::invalid_argument("training: the learning-rate decay must be in (0, 1] every >= 0 epochs");
     if (o.batch < 1 || o.crop < 4 || o.epochs < 0 || o.crops_per_scene < 1)
       throw std::invalid_argument("training: batch, crop (>= 4), epochs and crops per scene must be positive");
-    const std::string cache = o.cache_dir.empty() ? o.data_dir + "/.cache" : o.cache_dir;
-    const auto train_names = splitScenes(o.data_dir, "train");
-    const auto val_names = splitScenes(o.data_dir, "val");
-    if (train_names.empty()) throw std::invalid_argument(o.data_dir + "/splits.json: no training scenes");
-    SceneFusionSettings settings;
-    settings.band_voxels = o.band_voxels;
-    settings.features = o.fusion == SensorFusion::kLearned;
-    const size_t total = train_names.size() + val_names.size();
-    size_t done = 0;
-    std::optional<core::Grid> first_grid;
-    auto load_scene = [&](const std::string& name) {
-      if (progress) progress(name, done, total);
-      const std::string dir = o.data_dir + "/" + name;
-      const core::Dataset ds = io::openDataset(dir);
-      if (!ds.ground_truth) throw std::invalid_argument(dir + ": scene has no ground truth");
-      settings.voxel_size_m = ds.ground_truth->grid.voxel_size_m;
-      SceneVolumes scene = fuseScene(ds, o.sensors, settings, cache + "/" + name);
-      ++done;
-      return scene;
-    };
-    std::vector<SceneVolumes> train_volumes;
-    for (const auto& name : train_names) train_volumes.push_back(load_scene(name));
-    for (const auto& name : val_names) val.push_back(load_scene(name));
-    if (progress) progress("", done, total);
+    TrainingScenes scenes = loader(o);
+    if (scenes.train.empty()) throw std::invalid_argument(o.data_dir + ": no training scenes");
+    validator = std::move(scenes.validate);
+    num_val = validator ? scenes.num_val : 0;
+    std::vector<core::SceneVolumes>& train_volumes = scenes.train;
+    const std::vector<std::string>& train_names = scenes.train_names;
 
     ModelConfig config;
-    config.classes = train_volumes.front().classes;
+    config.labels = train_volumes.front().labels;
     config.fusion = o.fusion;
     config.sensors = o.sensors;
     config.features = o.features;
@@ -188,17 +142,19 @@ struct Trainer::Impl {
     config.band_voxels = o.band_voxels;
     for (size_t i = 0; i < train_volumes.size(); ++i) {
       const auto& s = train_volumes[i];
-      if (s.classes != config.classes)
-        throw std::invalid_argument(o.data_dir + "/" + train_names[i] + ": classes differ from the first scene's");
+      const std::string name = i < train_names.size() ? train_names[i] : "scene " + std::to_string(i);
+      if (!s.ground_truth) throw std::invalid_argument(o.data_dir + "/" + name + ": scene has no ground truth");
+      if (s.labels != config.labels)
+        throw std::invalid_argument(o.data_dir + "/" + name + ": classes differ from the first scene's");
       if (std::abs(s.grid.voxel_size_m - config.voxel_size_m) > 1e-9)
-        throw std::invalid_argument(o.data_dir + "/" + train_names[i] + ": voxel size differs from the first scene's");
+        throw std::invalid_argument(o.data_dir + "/" + name + ": voxel size differs from the first scene's");
     }
     if (!model) model = std::make_unique<ReconstructionModel>(ReconstructionModel::create(config, o.seed));
 
     const int64_t crop = (o.crop + config.levelMultiple() - 1) / config.levelMultiple() * config.levelMultiple();
     for (size_t i = 0; i < train_volumes.size(); ++i) {
       SceneTensors t;
-      t.name = train_names[i];
+      t.name = i < train_names.size() ? train_names[i] : "";
       t.sensors = internal::sceneTensors(net(), train_volumes[i]);
       t.ground_truth = groundTruthTensor(*train_volumes[i].ground_truth);
       padToAtLeast(t, crop);
@@ -225,7 +181,7 @@ struct Trainer::Impl {
     ReconstructionModel pre = ReconstructionModel::load(path);
     const ModelConfig& a = pre.config();
     const ModelConfig& b = net().config();
-    if (a.classes != b.classes || a.levels != b.levels)
+    if (a.labels != b.labels || a.levels != b.levels)
       throw core::ModelError(path + ": its classes or levels differ from this training run's");
     torch::NoGradGuard no_grad;
     auto src = pre.impl().net->net()->named_parameters();
@@ -287,7 +243,7 @@ struct Trainer::Impl {
     const auto t0 = std::chrono::steady_clock::now();
     const int epoch = epochs_done + 1;
     // Crops depend only on (seed, epoch): a resumed run draws exactly the same ones.
-    std::mt19937_64 rng(splitMix(options.seed ^ splitMix(static_cast<uint64_t>(epoch))));
+    std::mt19937_64 rng(core::mixSeed(options.seed ^ core::mixSeed(static_cast<uint64_t>(epoch))));
     std::vector<size_t> order;
     for (int r = 0; r < options.crops_per_scene; ++r)
       for (size_t i = 0; i < train.size(); ++i) order.push_back(i);
@@ -338,23 +294,6 @@ struct Trainer::Impl {
     return rec;
   }
 
-  std::array<double, 3> validate() {
-    // Pool the counts over the val scenes (not a mean of per-scene ratios).
-    double sa_n = 0, sa_d = 0, fa_n = 0, fa_d = 0, tp_n = 0, tp_d = 0;
-    for (const auto& scene : val) {
-      const Reconstruction r = model->reconstruct(scene);
-      const std::vector<uint8_t> obs = observedMask(scene);
-      const eval::VolumeMetrics m = eval::evaluateVolumes(r.labels, *scene.ground_truth, scene.classes, &obs);
-      sa_n += m.semantic_accuracy * m.gt_occupied;
-      sa_d += m.gt_occupied;
-      fa_n += m.free_accuracy * m.gt_free;
-      fa_d += m.gt_free;
-      tp_n += m.completion_tp_rate * m.gt_surface;
-      tp_d += m.gt_surface;
-    }
-    return {sa_d ? sa_n / sa_d : 0, fa_d ? fa_n / fa_d : 0, tp_d ? tp_n / tp_d : 0};
-  }
-
   nlohmann::json trainingRecord() const {
     nlohmann::json entries = nlohmann::json::array();
     for (const auto& r : log) {
@@ -365,7 +304,7 @@ struct Trainer::Impl {
       entries.push_back(e);
     }
     return {{"options", toJson(options)}, {"epochs_done", epochs_done}, {"seed", options.seed},
-            {"train_scenes", train.size()}, {"val_scenes", val.size()}, {"log", entries}};
+            {"train_scenes", train.size()}, {"val_scenes", num_val}, {"log", entries}};
   }
 
   void writeLogs(const std::string& checkpoint) const {
@@ -378,8 +317,8 @@ struct Trainer::Impl {
       else csv << ",,";
       csv << '\n';
     }
-    io::writeTextFile(checkpoint + ".log.csv", csv.str());
-    io::writeTextFile(checkpoint + ".log.json", trainingRecord().dump(2) + "\n");
+    core::writeTextFile(checkpoint + ".log.csv", csv.str());
+    core::writeTextFile(checkpoint + ".log.json", trainingRecord().dump(2) + "\n");
   }
 };
 
@@ -387,16 +326,16 @@ Trainer::Trainer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Trainer::Trainer(Trainer&&) noexcept = default;
 Trainer::~Trainer() = default;
 
-Trainer::Trainer(const TrainingOptions& options, const LoadProgressFn& load_progress)
+Trainer::Trainer(const TrainingOptions& options, const TrainingSceneLoader& load)
     : impl_(std::make_unique<Impl>()) {
   impl_->options = options;
-  impl_->load(load_progress);
+  impl_->load(load);
   if (options.fusion == SensorFusion::kLearned) impl_->computeStandardisation();
   if (!options.init_from.empty()) impl_->initFrom(options.init_from);
   impl_->makeOptimizer();
 }
 
-Trainer Trainer::resume(const std::string& checkpoint, int epochs, const LoadProgressFn& load_progress) {
+Trainer Trainer::resume(const std::string& checkpoint, int epochs, const TrainingSceneLoader& load) {
   ReconstructionModel model = ReconstructionModel::load(checkpoint);
   const nlohmann::json& rec = model.training();
   if (!rec.is_object() || !rec.contains("options"))
@@ -420,7 +359,7 @@ Trainer Trainer::resume(const std::string& checkpoint, int epochs, const LoadPro
   }
   if (epochs > 0) impl->options.epochs = epochs;
   impl->model = std::make_unique<ReconstructionModel>(std::move(model));
-  impl->load(load_progress);  // reuses the loaded model; standardisation comes from the checkpoint
+  impl->load(load);  // reuses the loaded model; standardisation comes from the checkpoint
   impl->makeOptimizer();
   internal::readOptimizerState(checkpoint, *impl->optimizer);
   return Trainer(std::move(impl));
@@ -431,7 +370,7 @@ void Trainer::run(const std::string& checkpoint_path, const ProgressFn& progress
   while (m.epochs_done < m.options.epochs) {
     EpochRecord rec = m.trainEpoch(progress);
     const bool last = m.epochs_done == m.options.epochs;
-    if (!m.val.empty() && m.options.validate_every > 0 &&
+    if (m.validator && m.num_val > 0 && m.options.validate_every > 0 &&
         (m.epochs_done % m.options.validate_every == 0 || last)) {
       if (progress) {
         TrainingProgress p;
@@ -440,7 +379,7 @@ void Trainer::run(const std::string& checkpoint_path, const ProgressFn& progress
         p.stage = "validate";
         progress(p);
       }
-      const auto v = m.validate();
+      const ValidationScores v = m.validator(*m.model);
       rec.val_sa = v[0], rec.val_fa = v[1], rec.val_tp = v[2];
     }
     m.log.push_back(rec);
@@ -457,7 +396,10 @@ EpochRecord Trainer::trainEpoch(const ProgressFn& progress) {
   return r;
 }
 
-std::array<double, 3> Trainer::validate() { return impl_->validate(); }
+ValidationScores Trainer::validate() {
+  if (!impl_->validator) throw std::logic_error("Trainer::validate: the run has no validation scenes");
+  return impl_->validator(*impl_->model);
+}
 
 void Trainer::save(const std::string& path) const {
   internal::writeCheckpoint(path, impl_->net(), impl_->trainingRecord(), impl_->optimizer.get());
@@ -467,7 +409,7 @@ const TrainingOptions& Trainer::options() const { return impl_->options; }
 int Trainer::epochsDone() const { return impl_->epochs_done; }
 const std::vector<EpochRecord>& Trainer::log() const { return impl_->log; }
 size_t Trainer::numTrainScenes() const { return impl_->train.size(); }
-size_t Trainer::numValScenes() const { return impl_->val.size(); }
+size_t Trainer::numValScenes() const { return impl_->num_val; }
 int Trainer::stepsPerEpoch() const { return impl_->stepsPerEpoch(); }
 const ReconstructionModel& Trainer::model() const { return *impl_->model; }
 

@@ -1,8 +1,10 @@
 #pragma once
-/// @file Training a semantic fusion model on generated scenes (DESIGN.md §6): cached fused
-/// volumes, augmented random crops, the loss L_s + λ_f L_f, Adam, validation, checkpoints that
-/// resume exactly. Torch-free interface.
+/// @file Training a semantic fusion model (docs/method.md §6): augmented random crops of fused
+/// scenes, the loss L_s + λ_f L_f, Adam, validation, checkpoints that resume exactly.
+/// Torch-free interface. The scenes come from outside (pipeline/training_data.h fuses and caches
+/// them), so that nn depends on core alone.
 
+#include "core/scene_volumes.h"
 #include "nn/model_config.h"
 #include "nn/reconstruction_model.h"
 
@@ -20,8 +22,9 @@ namespace semfuse::nn {
 
 struct TrainingOptions {
   /// A `semfuse simulate` output: splits.json and one native dataset with ground truth per scene.
+  /// Recorded for resume; read by the scene loader, not by the trainer.
   std::string data_dir;
-  /// Cached fused volumes per scene and sensor; empty: DATA/.cache.
+  /// Cached fused volumes per scene and sensor; empty: DATA/.cache (the loader's).
   std::string cache_dir;
   std::vector<std::string> sensors;
   SensorFusion fusion = SensorFusion::kStandard;
@@ -72,19 +75,32 @@ struct TrainingProgress {
   std::string stage;  ///< "train", "validate", "checkpoint"
 };
 
+/// Scores of a model on the validation scenes: SA, FA and completion TP rate, pooled over them.
+using ValidationScores = std::array<double, 3>;
+
+/// What a run trains and validates on.
+struct TrainingScenes {
+  std::vector<std::string> train_names;      ///< for error messages
+  std::vector<core::SceneVolumes> train;     ///< the model's sensors, with ground truth
+  size_t num_val = 0;                        ///< validation scenes behind `validate`
+  /// Scores the model on the validation scenes; empty when there are none.
+  std::function<ValidationScores(const ReconstructionModel&)> validate;
+};
+
+/// Produces the scenes of a run from its options (data_dir, sensors, fusion, band).
+using TrainingSceneLoader = std::function<TrainingScenes(const TrainingOptions&)>;
+
 class Trainer {
  public:
   using ProgressFn = std::function<void(const TrainingProgress&)>;
-  using LoadProgressFn = std::function<void(const std::string& scene, size_t done, size_t total)>;
 
-  /// Loads (fusing and caching where needed) the train and val scenes of options.data_dir and
-  /// creates a fresh model from options.seed. Throws std::invalid_argument / core::IoError
-  /// naming the offending scene or file.
-  Trainer(const TrainingOptions& options, const LoadProgressFn& load_progress = {});
+  /// Loads the scenes through `load` and creates a fresh model from options.seed. Throws
+  /// std::invalid_argument naming the offending scene when their classes or voxel sizes
+  /// differ; errors of the loader propagate.
+  Trainer(const TrainingOptions& options, const TrainingSceneLoader& load);
   /// Continues the run saved in `checkpoint` (written by save()); `epochs` > 0 replaces the
   /// target epoch count. The run ends where an uninterrupted one would.
-  static Trainer resume(const std::string& checkpoint, int epochs = 0,
-                        const LoadProgressFn& load_progress = {});
+  static Trainer resume(const std::string& checkpoint, int epochs, const TrainingSceneLoader& load);
   Trainer(Trainer&&) noexcept;
   ~Trainer();
 
@@ -96,7 +112,7 @@ class Trainer {
   /// in batches, each through step().
   EpochRecord trainEpoch(const ProgressFn& progress = {});
   /// Full-scene inference on the val scenes: (SA, FA, TP) pooled over them.
-  std::array<double, 3> validate();
+  ValidationScores validate();
   /// Writes the checkpoint (model, optimiser, options, log) atomically.
   void save(const std::string& path) const;
 

@@ -123,7 +123,7 @@ core::Dataset demoDataset(int num_frames, int width, int height, double gt_voxel
   core::Dataset ds;
   ds.name = "builtin-room";
   ds.root = "builtin:room";
-  ds.classes = scene.classes;
+  ds.labels.classes = scene.classes;
 
   core::SensorInfo info;
   info.name = "perfect";

@@ -16,7 +16,7 @@ core::LabelVolume line(std::vector<uint8_t> labels) {
 }
 
 TEST(EvaluateVolumes, ExactScoresOnAHandMadeCase) {
-  const std::vector<std::string> classes = {"chair", "table"};
+  const core::LabelSet classes{{"chair", "table"}};
   const core::LabelVolume gt = line({0, 0, 1, 2, 2, 255});
   const core::LabelVolume pred = line({0, 1, 1, 2, 0, 0});
   const std::vector<uint8_t> observed = {1, 0, 1, 1, 1, 1};
@@ -40,7 +40,7 @@ TEST(EvaluateVolumes, ExactScoresOnAHandMadeCase) {
 }
 
 TEST(EvaluateVolumes, UnobservedPredictionIsWrongAndGridsMustMatch) {
-  const std::vector<std::string> classes = {"occupied"};
+  const core::LabelSet classes{{"occupied"}};
   const VolumeMetrics m = evaluateVolumes(line({core::kUnknownLabel, 1}), line({0, 1}), classes);
   EXPECT_DOUBLE_EQ(m.semantic_accuracy, 0.0);
   EXPECT_DOUBLE_EQ(m.free_accuracy, 1.0);

@@ -58,7 +58,7 @@ core::Frame makeFrame(int s, size_t i, int width, int height, bool semantic) {
 core::Dataset makeDataset() {
   core::Dataset d;
   d.name = "test-room";
-  d.classes = kClasses;
+  d.labels.classes = kClasses;
   d.bounds_m = std::make_pair(Eigen::Vector3d(-1, -2, 0), Eigen::Vector3d(3, 4, 2.5));
   {
     core::SensorInfo info{"kinect", "kinect", {30.5, 31.25, 10.5, 7.5, 20, 15}, 30, 0};
@@ -117,7 +117,7 @@ TEST(NativeDataset, WriteReadRoundTripsEverything) {
   const core::Dataset out = openDataset(dir);
   EXPECT_EQ(out.name, in.name);
   EXPECT_EQ(out.root, dir);
-  EXPECT_EQ(out.classes, in.classes);
+  EXPECT_EQ(out.labels.classes, in.labels.classes);
   ASSERT_TRUE(out.bounds_m.has_value());
   EXPECT_EQ(out.bounds_m->first, in.bounds_m->first);
   EXPECT_EQ(out.bounds_m->second, in.bounds_m->second);
@@ -202,7 +202,7 @@ TEST(NativeDataset, WriterRejectsInconsistentFramesAndBadArguments) {
       [&] { writeNativeDataset(no_baseline, (tmp / "e").string()); },
       {"stereo sgbm", "stereo baseline"});
   core::Dataset no_classes = makeDataset();
-  no_classes.classes.clear();
+  no_classes.labels.classes.clear();
   EXPECT_THROW(writeNativeDataset(no_classes, (tmp / "c").string()), std::invalid_argument);
   core::Dataset bad_gt = makeDataset();
   bad_gt.ground_truth->labels[0] = 7;  // K = 4

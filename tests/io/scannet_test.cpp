@@ -74,7 +74,7 @@ TEST(ScanNetExport, SkipsLostTrackingAndReadsDepthPosesIntrinsicsColour) {
   EXPECT_EQ(detectDatasetFormat(dir.string()), DatasetFormat::kScanNet);
   const core::Dataset d = openDataset(dir.string());
   EXPECT_EQ(d.name, "scene0000_00");
-  EXPECT_EQ(d.classes, std::vector<std::string>{"occupied"});
+  EXPECT_EQ(d.labels.classes, std::vector<std::string>{"occupied"});
   const core::SensorStream& s = d.sensors.at(0);
   EXPECT_EQ(s.info().model, "real");
   const core::PinholeIntrinsics& k = s.info().intrinsics;
@@ -261,7 +261,7 @@ TEST(ScanNetSens, ReadsZlibDepthJpegColourSkipsLostTracking) {
   EXPECT_EQ(detectDatasetFormat(path.string()), DatasetFormat::kScanNet);
   const core::Dataset d = openDataset(path.string());
   EXPECT_EQ(d.name, "scene0001_00");
-  EXPECT_EQ(d.classes, std::vector<std::string>{"occupied"});
+  EXPECT_EQ(d.labels.classes, std::vector<std::string>{"occupied"});
   expectSensFramesRoundTrip(d);
   EXPECT_DOUBLE_EQ(d.sensors[0].timestamp(0), 1.0);
   EXPECT_DOUBLE_EQ(d.sensors[0].timestamp(1), 1.066666);

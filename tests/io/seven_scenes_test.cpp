@@ -63,8 +63,8 @@ TEST(SevenScenes, ReadsFramesSortedByNumberWithPosesDepthAndIntrinsics) {
   writeSequence(dir, "rgbd-frames", {10, 2, 1}, /*with_intrinsics=*/true);
   const core::Dataset d = readSevenScenes(dir.string());
   EXPECT_EQ(d.name, "chess-seq");
-  EXPECT_EQ(d.classes, std::vector<std::string>{"occupied"});
-  EXPECT_EQ(d.numLabels(), 2);
+  EXPECT_EQ(d.labels.classes, std::vector<std::string>{"occupied"});
+  EXPECT_EQ(d.labels.numLabels(), 2);
   ASSERT_EQ(d.sensors.size(), 1u);
   const core::SensorStream& s = d.sensors[0];
   EXPECT_EQ(s.info().name, "kinect");

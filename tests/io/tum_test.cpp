@@ -58,7 +58,7 @@ TEST(Tum, AssociatesNearestTimestampsAndConvertsDepthPosesAndIntrinsics) {
   EXPECT_EQ(detectDatasetFormat(dir.string()), DatasetFormat::kTum);
   const core::Dataset d = readTum(dir.string());
   EXPECT_EQ(d.name, "rgbd_dataset_freiburg1_desk");
-  EXPECT_EQ(d.classes, std::vector<std::string>{"occupied"});
+  EXPECT_EQ(d.labels.classes, std::vector<std::string>{"occupied"});
   const core::SensorStream& s = d.sensors.at(0);
   const core::PinholeIntrinsics& k = s.info().intrinsics;
   EXPECT_EQ(k.fx, 517.3);

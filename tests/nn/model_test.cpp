@@ -6,6 +6,7 @@
 
 #include "common/test_data.h"
 #include "core/error.h"
+#include "core/feature_volume.h"
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -21,7 +22,7 @@ const std::vector<std::string> kClasses = {"wall", "floor", "chair"};  // K = 4
 
 ModelConfig config(SensorFusion fusion, std::vector<std::string> sensors, int iterations = 4) {
   ModelConfig c;
-  c.classes = kClasses;
+  c.labels.classes = kClasses;
   c.fusion = fusion;
   c.sensors = std::move(sensors);
   c.features = FeatureSelection::parse("d,g,n");
@@ -31,16 +32,16 @@ ModelConfig config(SensorFusion fusion, std::vector<std::string> sensors, int it
 }
 
 /// A scene with a random data term and features on ~half the voxels of every sensor.
-SceneVolumes randomScene(const std::vector<std::string>& sensors, Eigen::Vector3i dims, uint32_t seed) {
-  SceneVolumes s;
+core::SceneVolumes randomScene(const std::vector<std::string>& sensors, Eigen::Vector3i dims, uint32_t seed) {
+  core::SceneVolumes s;
   s.grid.dims = dims;
   s.grid.voxel_size_m = 0.05;
-  s.classes = kClasses;
+  s.labels.classes = kClasses;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(-1.f, 1.f);
   const size_t n = static_cast<size_t>(s.grid.numVoxels());
   for (const auto& name : sensors) {
-    SensorVolumes v;
+    core::SensorVolumes v;
     v.name = name;
     v.count.assign(n, 0.f);
     v.data_term.assign(n * 4, 0.f);
@@ -59,7 +60,7 @@ SceneVolumes randomScene(const std::vector<std::string>& sensors, Eigen::Vector3
 TEST(ReconstructionModel, CheckpointRoundTripKeepsConfigAndOutputs) {
   test::TempDir dir;
   ReconstructionModel a = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}), 3);
-  const SceneVolumes scene = randomScene({"k", "s"}, {12, 10, 8}, 1);
+  const core::SceneVolumes scene = randomScene({"k", "s"}, {12, 10, 8}, 1);
   const std::string path = (dir / "m.pt").string();
   a.save(path, {{"seed", 3}});
   ReconstructionModel b = ReconstructionModel::load(path);
@@ -98,23 +99,23 @@ TEST(ReconstructionModel, BadCheckpointsAreModelErrorsNamingTheFile) {
 
 TEST(ReconstructionModel, RejectsScenesThatDoNotMatchTheModel) {
   ReconstructionModel m = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}), 0);
-  SceneVolumes scene = randomScene({"k", "s"}, {8, 8, 8}, 2);
+  core::SceneVolumes scene = randomScene({"k", "s"}, {8, 8, 8}, 2);
   EXPECT_NO_THROW(m.checkCompatible(scene, "scene"));
 
-  SceneVolumes other_k = scene;
-  other_k.classes.push_back("sofa");
+  core::SceneVolumes other_k = scene;
+  other_k.labels.classes.push_back("sofa");
   EXPECT_THROW(m.checkCompatible(other_k, "scene"), core::ModelError);
-  SceneVolumes renamed = scene;
-  renamed.classes[1] = "ceiling";
+  core::SceneVolumes renamed = scene;
+  renamed.labels.classes[1] = "ceiling";
   EXPECT_THROW(m.checkCompatible(renamed, "scene"), core::ModelError);
-  SceneVolumes missing = randomScene({"k"}, {8, 8, 8}, 2);
+  core::SceneVolumes missing = randomScene({"k"}, {8, 8, 8}, 2);
   try {
     m.checkCompatible(missing, "dataset 'x'");
     FAIL();
   } catch (const core::ModelError& e) {
     EXPECT_NE(std::string(e.what()).find("lacks sensor 's'"), std::string::npos) << e.what();
   }
-  SceneVolumes no_features = scene;
+  core::SceneVolumes no_features = scene;
   no_features.sensors[1].features.clear();
   EXPECT_THROW(m.checkCompatible(no_features, "scene"), core::ModelError);
   EXPECT_THROW(m.useSensors({"k", "t"}), core::ModelError);
@@ -195,7 +196,7 @@ TEST(ConfidenceNet, ChunkedInferenceEqualsOneBatch) {
 TEST(SemanticFusionNet, ConfidencesStartNearOneOnObservedVoxelsAndStayNonNegative) {
   const ModelConfig c = config(SensorFusion::kLearned, {"k", "s"});
   ReconstructionModel m = ReconstructionModel::create(c, 5);
-  const SceneVolumes scene = randomScene({"k", "s"}, {16, 12, 8}, 4);
+  const core::SceneVolumes scene = randomScene({"k", "s"}, {16, 12, 8}, 4);
   const Reconstruction r = m.reconstruct(scene);
   ASSERT_EQ(r.confidences.size(), 2u);
   for (size_t s = 0; s < 2; ++s)
@@ -243,7 +244,7 @@ TEST(ReconstructionModel, TiledInferenceCoversEveryVoxelLikeUntiled) {
   // written once, from the tile that owns it) on an awkward size. Agreement of a trained model
   // against the margin is tested in trainer_test and measured in bench_nn --margin-curve.
   ReconstructionModel m = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}, 6), 7);
-  const SceneVolumes scene = randomScene({"k", "s"}, {37, 29, 11}, 9);
+  const core::SceneVolumes scene = randomScene({"k", "s"}, {37, 29, 11}, 9);
   const Reconstruction whole = m.reconstruct(scene);
   ReconstructOptions o;
   o.tile_voxels = 8;

@@ -1,165 +1,119 @@
-// End-to-end tests of training on a generated scene: overfitting, exact resume, tiled inference
-// of a trained model, and learned confidences finding the simulated outliers (issues 4 and 5).
-#include "nn/reconstruction_model.h"
+// nn::Trainer on scenes handed to it in memory (the seam to fusion is TrainingScenes): the
+// schedule, validation through the injected scorer, and the checks on the scenes it is given.
+// Training on fused generated scenes is tested end to end in tests/pipeline/training_test.cpp.
 #include "nn/trainer.h"
 
 #include "common/test_data.h"
-#include "core/error.h"
-#include "eval/metrics.h"
-#include "fusion/dataset_fusion.h"
-#include "io/dataset_reader.h"
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <cstdio>
-#include <memory>
-#include <numeric>
+#include <cmath>
+#include <random>
 
 namespace semfuse::nn {
 namespace {
 
-namespace fs = std::filesystem;
+/// A 12³ scene of two classes: a floor slab (class 0) under free space, observed by one sensor
+/// whose data term says so, with a few flipped voxels.
+core::SceneVolumes slabScene(uint32_t seed) {
+  core::SceneVolumes s;
+  s.grid.dims = {12, 12, 12};
+  s.grid.voxel_size_m = 0.1;
+  s.labels.classes = {"floor", "table"};
+  const int K = s.labels.numLabels();
+  const size_t n = static_cast<size_t>(s.grid.numVoxels());
+  core::SensorVolumes v;
+  v.name = "kinect";
+  v.data_term.assign(n * K, 0.f);
+  v.count.assign(n, 3.f);
+  s.ground_truth = core::LabelVolume(s.grid);
+  std::mt19937 rng(seed);
+  for (int k = 0; k < 12; ++k)
+    for (int j = 0; j < 12; ++j)
+      for (int i = 0; i < 12; ++i) {
+        const int64_t idx = s.grid.index(i, j, k);
+        const int label = k < 3 ? 0 : s.labels.freeLabel();
+        s.ground_truth->labels[idx] = static_cast<uint8_t>(label);
+        const int evidence = rng() % 10 == 0 ? (label == 0 ? 1 : 0) : label;  // 10 % wrong
+        v.data_term[idx * K + evidence] = -1.f;
+      }
+  s.sensors.push_back(std::move(v));
+  return s;
+}
 
-/// One small generated room (10 cm voxels) with a clean and an outlier-corrupted Kinect.
-class TrainerTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new test::TempDir();
-    const auto r = test::runCommand(test::cliPath() +
-                                    " simulate --scenes 1 --seed 5 --frames 40 --width 160 --height 120"
-                                    " --sensors kinect,noisy-kinect --voxel-size 0.1 --split 1,0,0 -q --out " +
-                                    (dir_->path() / "data").string());
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-  }
-  static void TearDownTestSuite() {
-    delete dir_;
-    dir_ = nullptr;
-  }
-  static std::string data() { return (dir_->path() / "data").string(); }
-  static std::string scene() { return data() + "/scene_0000"; }
-
-  static TrainingOptions options(std::vector<std::string> sensors, int epochs) {
-    TrainingOptions o;
-    o.data_dir = data();
-    o.sensors = std::move(sensors);
-    o.iterations = 10;
-    o.epochs = epochs;
-    o.crops_per_scene = 4;
-    o.learning_rate = 3e-3;
-    o.seed = 11;
-    o.validate_every = 0;
-    return o;
-  }
-
-  static eval::VolumeMetrics evaluate(const ReconstructionModel& model, const SceneVolumes& volumes,
-                                      const ReconstructOptions& ro = {}) {
-    const Reconstruction r = model.reconstruct(volumes, ro);
-    return eval::evaluateVolumes(r.labels, *volumes.ground_truth, volumes.classes);
-  }
-
-  static SceneVolumes fused(const std::vector<std::string>& sensors, bool features) {
-    SceneFusionSettings s;
-    s.voxel_size_m = 0.1;
-    s.features = features;
-    return fuseScene(io::openDataset(scene()), sensors, s);
-  }
-
-  static test::TempDir* dir_;
-};
-test::TempDir* TrainerTest::dir_ = nullptr;
-
-// Issue 4: training on one small generated scene overfits it. The room of the fixture at 20 cm
-// (20 × 25 × 14 voxels, so that one 28³ crop holds all of it, seen in a new rotation/flip every
-// step): 180 steps at 3e-3 and 60 at 3e-4 reach SA 0.98 (measured; at a constant 3e-3 SA still
-// swings between 0.91 and 0.98 from step to step).
-TEST(TrainerOverfit, OverfitsOneSmallScene) {
-  test::TempDir dir;
-  const auto r = test::runCommand(test::cliPath() +
-                                  " simulate --scenes 1 --seed 5 --frames 40 --width 160 --height 120"
-                                  " --sensors kinect --voxel-size 0.2 --split 1,0,0 -q --out " +
-                                  (dir.path() / "data").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+TrainingOptions smallRun(int epochs) {
   TrainingOptions o;
-  o.data_dir = (dir.path() / "data").string();
+  o.data_dir = "in-memory";
   o.sensors = {"kinect"};
-  o.iterations = 10;
-  o.epochs = 240;
-  o.crop = 28;
-  o.batch = 1;
-  o.learning_rate = 3e-3;
-  o.lr_decay_every = 180;
-  o.seed = 0;
-  o.validate_every = 0;
-  o.checkpoint_every = 1000;
-  Trainer trainer(o);
-  ASSERT_EQ(trainer.stepsPerEpoch(), 1);
-  trainer.run((dir.path() / "overfit.pt").string());
-  SceneFusionSettings settings;
-  settings.voxel_size_m = 0.2;
-  const SceneVolumes volumes = fuseScene(io::openDataset((dir.path() / "data" / "scene_0000").string()), {"kinect"}, settings);
-  const eval::VolumeMetrics m =
-      eval::evaluateVolumes(trainer.model().reconstruct(volumes).labels, *volumes.ground_truth, volumes.classes);
-  std::printf("overfit: SA %.4f FA %.4f TP %.4f, loss %.4f -> %.4f\n", m.semantic_accuracy, m.free_accuracy,
-              m.completion_tp_rate, trainer.log().front().mean.loss, trainer.log().back().mean.loss);
-  EXPECT_GE(m.semantic_accuracy, 0.95);
-  EXPECT_GE(m.free_accuracy, 0.95);
-}
-
-TEST_F(TrainerTest, TrainingLowersTheLossAndTiledInferenceAgreesAtTheDefaultMargin) {
-  Trainer trainer(options({"kinect"}, 40));
-  trainer.run((dir_->path() / "trained.pt").string());
-  const SceneVolumes volumes = fused({"kinect"}, false);
-  const eval::VolumeMetrics m = evaluate(trainer.model(), volumes);
-  std::printf("trained: SA %.4f FA %.4f TP %.4f, loss %.4f -> %.4f\n", m.semantic_accuracy, m.free_accuracy,
-              m.completion_tp_rate, trainer.log().front().mean.loss, trainer.log().back().mean.loss);
-  double first = 0, last = 0;
-  for (int e = 0; e < 5; ++e) first += trainer.log()[e].mean.loss, last += trainer.log()[39 - e].mean.loss;
-  EXPECT_LT(last, 0.8 * first);  // mean of the last 5 epochs vs the first 5
-
-  // Tiles of 16 voxels with the default margin label (almost) every voxel as untiled inference.
-  const Reconstruction whole = trainer.model().reconstruct(volumes);
-  ReconstructOptions ro;
-  ro.tile_voxels = 16;
-  const Reconstruction tiled = trainer.model().reconstruct(volumes, ro);
-  ASSERT_GT(tiled.tiles, 4);
-  size_t same = 0;
-  for (size_t v = 0; v < whole.labels.labels.size(); ++v) same += whole.labels.labels[v] == tiled.labels.labels[v];
-  const double agreement = double(same) / double(whole.labels.labels.size());
-  std::printf("tiled (%d tiles, margin %d): %.5f of labels identical\n", tiled.tiles, tiled.margin_voxels, agreement);
-  EXPECT_GE(agreement, 0.999);
-}
-
-// A learned two-sensor run: the confidence networks, their standardisation and every input
-// tensor, observation counts included, must come out of the resume bit for bit.
-TEST_F(TrainerTest, ResumeEndsWhereAnUninterruptedRunEnds) {
-  TrainingOptions o = options({"kinect", "noisy-kinect"}, 3);
-  o.fusion = SensorFusion::kLearned;
-  o.features = FeatureSelection::parse("d,g,n,count");
-  o.iterations = 3;
-  o.crops_per_scene = 2;
+  o.levels = 2;
+  o.iterations = 4;
+  o.epochs = epochs;
+  o.crop = 8;
   o.batch = 2;
-  o.lr_decay_every = 2;  // the rate changes after the resume point: the schedule must survive it
-  o.lr_decay = 0.5;
-  const std::string full = (dir_->path() / "full.pt").string(), part = (dir_->path() / "part.pt").string();
-  Trainer a(o);
-  a.run(full);
+  o.crops_per_scene = 2;
+  o.learning_rate = 1e-2;
+  o.validate_every = 1;
+  o.checkpoint_every = 100;
+  return o;
+}
 
-  o.epochs = 1;
-  Trainer b(o);
-  b.run(part);  // "killed" after its first checkpoint
-  Trainer c = Trainer::resume(part, 3);
-  EXPECT_EQ(c.epochsDone(), 1);
-  c.run(part);
-  ASSERT_EQ(a.log().size(), 3u);
-  ASSERT_EQ(c.log().size(), 3u);
-  for (size_t e = 0; e < 3; ++e) EXPECT_DOUBLE_EQ(a.log()[e].mean.loss, c.log()[e].mean.loss) << "epoch " << e + 1;
-  const SceneVolumes volumes = fused({"kinect", "noisy-kinect"}, true);
-  const Reconstruction ra = ReconstructionModel::load(full).reconstruct(volumes);
-  const Reconstruction rc = ReconstructionModel::load(part).reconstruct(volumes);
-  for (size_t i = 0; i < ra.probabilities.size(); ++i) ASSERT_EQ(ra.probabilities[i], rc.probabilities[i]);
-  EXPECT_TRUE(fs::exists(part + ".log.csv"));
-  EXPECT_EQ(ReconstructionModel::load(part).training()["seed"], 11);
+TEST(Trainer, TrainsOnGivenScenesAndValidatesThroughTheInjectedScorer) {
+  int validations = 0;
+  TrainingSceneLoader load = [&](const TrainingOptions& o) {
+    EXPECT_EQ(o.data_dir, "in-memory");
+    TrainingScenes scenes;
+    scenes.train_names = {"a", "b"};
+    scenes.train = {slabScene(1), slabScene(2)};
+    scenes.num_val = 1;
+    scenes.validate = [&](const ReconstructionModel& model) {
+      ++validations;
+      EXPECT_EQ(model.config().labels.classes, (std::vector<std::string>{"floor", "table"}));
+      return ValidationScores{0.5, 0.25, 0.125};
+    };
+    return scenes;
+  };
+  test::TempDir dir;
+  Trainer t(smallRun(3), load);
+  EXPECT_EQ(t.numTrainScenes(), 2u);
+  EXPECT_EQ(t.numValScenes(), 1u);
+  EXPECT_EQ(t.stepsPerEpoch(), 2);  // 2 scenes × 2 crops / batch 2
+  t.run((dir.path() / "m.pt").string());
+  ASSERT_EQ(t.log().size(), 3u);
+  EXPECT_EQ(validations, 3);
+  for (const auto& r : t.log()) {
+    EXPECT_TRUE(std::isfinite(r.mean.loss));
+    ASSERT_TRUE(r.val_sa.has_value());
+    EXPECT_EQ(*r.val_sa, 0.5);
+    EXPECT_EQ(*r.val_tp, 0.125);
+  }
+  EXPECT_EQ(t.validate()[1], 0.25);
+  EXPECT_EQ(ReconstructionModel::load((dir.path() / "m.pt").string()).training()["val_scenes"], 1);
+}
+
+TEST(Trainer, RejectsScenesOfOtherClassesOrWithoutGroundTruthNamingThem) {
+  auto loader = [](core::SceneVolumes second) -> TrainingSceneLoader {
+    return [second](const TrainingOptions&) {
+      TrainingScenes scenes;
+      scenes.train_names = {"first", "second"};
+      scenes.train = {slabScene(1), second};
+      return scenes;
+    };
+  };
+  core::SceneVolumes other = slabScene(2);
+  other.labels.classes[1] = "chair";
+  core::SceneVolumes unlabelled = slabScene(2);
+  unlabelled.ground_truth.reset();
+  for (const auto& [scene, needle] : {std::pair{other, "classes differ"}, std::pair{unlabelled, "no ground truth"}}) {
+    try {
+      Trainer t(smallRun(1), loader(scene));
+      FAIL() << needle;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("second"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(Trainer(smallRun(1), [](const TrainingOptions&) { return TrainingScenes{}; }),
+               std::invalid_argument);
 }
 
 TEST(TrainingOptions, StepDecayScheduleAndJsonRoundTrip) {
@@ -180,129 +134,6 @@ TEST(TrainingOptions, StepDecayScheduleAndJsonRoundTrip) {
   old.erase("lr_decay_every");
   old.erase("lr_decay");
   EXPECT_EQ(trainingOptionsFromJson(old).learningRateAt(100), 1e-3);
-}
-
-TEST_F(TrainerTest, UnknownSensorOrMissingDataAreClearErrors) {
-  try {
-    Trainer t(options({"kinect", "lidar"}, 1));
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("lidar"), std::string::npos) << e.what();
-  }
-  TrainingOptions o = options({"kinect"}, 1);
-  o.data_dir = (dir_->path() / "nothing").string();
-  EXPECT_THROW(Trainer t(o), core::IoError);
-}
-
-TEST_F(TrainerTest, SensorWithoutFramesIsUnobservedAndItsConfidenceUnused) {
-  core::Dataset ds = io::openDataset(scene());
-  core::SensorInfo info = ds.sensor("kinect").info();
-  info.name = "broken";
-  ds.sensors.push_back(core::SensorStream(info, {}, {}, [](size_t) -> core::Frame {
-    throw std::logic_error("a sensor without frames is never loaded");
-  }));
-  SceneFusionSettings settings;
-  settings.voxel_size_m = 0.1;
-  settings.features = true;
-  const SceneVolumes with_broken = fuseScene(ds, {"kinect", "broken"}, settings);
-  const auto& broken = with_broken.sensors[1];
-  EXPECT_TRUE(std::all_of(broken.count.begin(), broken.count.end(), [](float c) { return c == 0; }));
-  EXPECT_TRUE(std::all_of(broken.data_term.begin(), broken.data_term.end(), [](float f) { return f == 0; }));
-
-  // A learned model for (kinect, broken): the broken sensor's confidence network is never
-  // evaluated (c = 0 everywhere), so even garbage features of it change nothing.
-  ModelConfig c;
-  c.classes = with_broken.classes;
-  c.fusion = SensorFusion::kLearned;
-  c.sensors = {"kinect", "broken"};
-  c.iterations = 3;
-  const ReconstructionModel model = ReconstructionModel::create(c, 1);
-  const Reconstruction r = model.reconstruct(with_broken);
-  EXPECT_TRUE(std::all_of(r.confidences[1].begin(), r.confidences[1].end(), [](float x) { return x == 0; }));
-  SceneVolumes garbage = with_broken;
-  for (size_t i = 0; i < garbage.sensors[1].features.size(); ++i) garbage.sensors[1].features[i] = float(i % 7) - 3;
-  EXPECT_EQ(model.reconstruct(garbage).probabilities, r.probabilities);
-  // Every named sensor without frames: nothing to reconstruct from.
-  EXPECT_THROW(fuseScene(ds, {"broken"}, settings), std::invalid_argument);
-}
-
-/// Area under the ROC curve of `score` for the positives (Mann–Whitney, ties count half).
-double rocAuc(const std::vector<float>& score, const std::vector<uint8_t>& positive) {
-  std::vector<size_t> order(score.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return score[a] < score[b]; });
-  double rank_sum = 0, pos = 0;
-  for (size_t i = 0; i < order.size();) {
-    size_t j = i;
-    while (j < order.size() && score[order[j]] == score[order[i]]) ++j;
-    const double mid_rank = 0.5 * (i + 1 + j);
-    for (size_t k = i; k < j; ++k)
-      if (positive[order[k]]) rank_sum += mid_rank, ++pos;
-    i = j;
-  }
-  const double neg = score.size() - pos;
-  return (rank_sum - pos * (pos + 1) / 2) / (pos * neg);
-}
-
-// Issue 5: after a short training (15 steps from scratch, features d, g) the noisy sensor's
-// confidence ranks its outlier voxels below the rest. An outlier voxel is one where at least
-// half of the noisy sensor's observations (band or free space) came through outlier pixels:
-// the confidence weights the sensor's *mean* data term at a voxel, so it can only say "this
-// sensor's data here is unreliable", which is not so where one outlier hit sits among a dozen
-// valid free-space observations. Measured: AUC 0.890 over 289 outlier voxels;
-// counting a voxel as an outlier voxel as soon as its outlier band hits outnumber its inlier
-// ones gives 0.67, those positives being mostly such mixed voxels.
-TEST_F(TrainerTest, LearnedConfidenceIsLowAtTheCorruptedSensorsOutlierVoxels) {
-  TrainingOptions o = options({"kinect", "noisy-kinect"}, 15);
-  o.fusion = SensorFusion::kLearned;
-  o.features = FeatureSelection::parse("d,g");
-  Trainer trainer(o);
-  trainer.run((dir_->path() / "confidence.pt").string());
-  const SceneVolumes volumes = fused({"kinect", "noisy-kinect"}, true);
-  const Reconstruction r = trainer.model().reconstruct(volumes);
-
-  // The noisy sensor's frames split by the simulator's per-frame outlier masks into an
-  // outliers-only and an inliers-only sensor: every observation belongs to exactly one.
-  core::Dataset ds = io::openDataset(scene());
-  const core::SensorStream noisy = ds.sensor("noisy-kinect");  // a copy: ds.sensors grows below
-  auto masked = [&](const std::string& name, bool keep_outliers) {
-    core::SensorInfo info = noisy.info();
-    info.name = name;
-    std::vector<double> times;
-    std::vector<core::RigidTransform> poses;
-    for (size_t i = 0; i < noisy.size(); ++i) times.push_back(noisy.timestamp(i)), poses.push_back(noisy.pose(i));
-    return core::SensorStream(info, times, poses, [noisy, keep_outliers](size_t i) {
-      core::Frame f = noisy.load(i);
-      for (size_t p = 0; p < f.depth_m.size(); ++p)
-        if ((f.outlier_mask.data()[p] != 0) != keep_outliers) f.depth_m.data()[p] = 0.f;
-      return f;
-    });
-  };
-  ds.sensors.push_back(masked("outliers", true));
-  ds.sensors.push_back(masked("inliers", false));
-  fusion::DatasetFusionOptions fo;
-  fo.sensors = {"outliers", "inliers"};
-  fo.grid = volumes.grid;
-  const fusion::DatasetFusion split = fusion::fuseDataset(ds, fo);
-  const auto& n_out = split.fuser->semantic(0).count;
-  const auto& n_in = split.fuser->semantic(1).count;
-
-  const auto& count = volumes.sensors[1].count;
-  std::vector<float> score;
-  std::vector<uint8_t> is_outlier;
-  size_t partitioned = 0;
-  for (size_t v = 0; v < count.size(); ++v) {
-    if (count[v] == 0) continue;
-    partitioned += n_out[v] + n_in[v] == count[v];
-    score.push_back(-r.confidences[1][v]);  // low confidence = predicted outlier
-    is_outlier.push_back(2.f * n_out[v] >= count[v]);
-  }
-  EXPECT_EQ(partitioned, score.size());
-  const size_t positives = std::count(is_outlier.begin(), is_outlier.end(), 1);
-  ASSERT_GT(positives, 40u);
-  const double auc = rocAuc(score, is_outlier);
-  std::printf("confidence ROC AUC %.4f over %zu observed voxels (%zu outlier voxels)\n", auc, score.size(), positives);
-  EXPECT_GE(auc, 0.8);
 }
 
 }  // namespace

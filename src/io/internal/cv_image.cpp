@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 #include "io/internal/files.h"
 
 namespace semfuse::io::internal {
@@ -123,7 +123,7 @@ void writeEncodedMat(const std::string& path, const cv::Mat& m, const std::strin
     throw core::IoError(path, "cannot encode " + extension + ": " + e.msg);
   }
   if (!ok) throw core::IoError(path, "cannot encode " + extension);
-  writeAtomically(path, [&](const std::string& tmp) {
+  core::writeAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw core::IoError(path, "cannot open file for writing");
     out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));

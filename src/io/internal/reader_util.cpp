@@ -47,7 +47,7 @@ core::Dataset makeRealDataset(const std::string& name, const std::string& root,
   core::Dataset d;
   d.name = name;
   d.root = root;
-  d.classes = {"occupied"};
+  d.labels.classes = {"occupied"};
   d.sensors.push_back(std::move(sensor));
   return d;
 }

@@ -22,7 +22,7 @@ namespace internal {
 /// The model's sensors of a scene as whole-scene tensors [1, C, nz, ny, nx] (in the model's
 /// sensor order; features only when the model needs them). Throws core::ModelError like
 /// ReconstructionModel::checkCompatible.
-std::vector<SensorTensors> sceneTensors(const SemanticFusionNetImpl& net, const SceneVolumes& scene);
+std::vector<SensorTensors> sceneTensors(const SemanticFusionNetImpl& net, const core::SceneVolumes& scene);
 
 /// A box [begin, end) of spatial indices (z, y, x) of every tensor.
 std::vector<SensorTensors> sliceSensors(const std::vector<SensorTensors>& sensors,

@@ -56,7 +56,7 @@ torch::Tensor ConfidenceNetImpl::forward(const torch::Tensor& x) {
 
 SemanticFusionNetImpl::SemanticFusionNetImpl(const ModelConfig& config) : config_(config) {
   config_.validate();
-  PrimalDualNetOptions o(config_.numLabels());
+  PrimalDualNetOptions o(config_.labels.numLabels());
   o.levels(config_.levels)
       .iterations(config_.iterations)
       .sigma(config_.sigma)

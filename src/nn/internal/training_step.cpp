@@ -32,7 +32,7 @@ StepLosses trainingStep(SemanticFusionNetImpl& net, torch::optim::Optimizer& opt
   const torch::Tensor logits = net.logits(f);
   StepLosses losses;
   const torch::Tensor loss =
-      semanticLoss(logits, batch.ground_truth, net.config().numLabels() - 1, free_weight, &losses);
+      semanticLoss(logits, batch.ground_truth, net.config().labels.freeLabel(), free_weight, &losses);
   loss.backward();
   if (after_backward) after_backward();
   optimizer.step();

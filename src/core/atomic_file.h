@@ -5,13 +5,13 @@
 #include <functional>
 #include <string>
 
-namespace semfuse::io {
+namespace semfuse::core {
 
 /// Calls `write(tmp_path)` with a temporary path beside `path`, then renames it to `path`.
 /// If `write` throws, the temporary is removed and the exception propagates.
 void writeAtomically(const std::string& path, const std::function<void(const std::string&)>& write);
 
-/// Writes text content atomically; throws core::IoError naming the path.
+/// Writes text content atomically; throws IoError naming the path.
 void writeTextFile(const std::string& path, const std::string& content);
 
 /// A staging directory for a multi-file output `final_dir`: everything is written inside
@@ -35,4 +35,4 @@ class StagingDirectory {
   bool committed_ = false;
 };
 
-}  // namespace semfuse::io
+}  // namespace semfuse::core

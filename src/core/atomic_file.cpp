@@ -1,4 +1,4 @@
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -12,7 +12,7 @@
 
 #include "core/error.h"
 
-namespace semfuse::io {
+namespace semfuse::core {
 
 namespace fs = std::filesystem;
 
@@ -36,14 +36,14 @@ std::string randomSuffix() {
 void syncFile(const std::string& tmp, const std::string& path) {
   const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) {
-    throw core::IoError(path,
+    throw IoError(path,
                         "temporary file was not written: " + std::string(std::strerror(errno)));
   }
   const int rc = ::fsync(fd);
   const int err = errno;
   ::close(fd);
   if (rc != 0)
-    throw core::IoError(path, "cannot flush to disk: " + std::string(std::strerror(err)));
+    throw IoError(path, "cannot flush to disk: " + std::string(std::strerror(err)));
 }
 
 /// `dir` without a trailing separator ("out/" -> "out"), so that it has a file name.
@@ -76,7 +76,7 @@ void writeAtomically(const std::string& path,
   if (ec) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
-    throw core::IoError(path, "cannot move the temporary file into place: " + ec.message());
+    throw IoError(path, "cannot move the temporary file into place: " + ec.message());
   }
 }
 
@@ -84,10 +84,10 @@ void writeTextFile(const std::string& path, const std::string& content) {
   writeAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out)
-      throw core::IoError(path, "cannot open for writing: " + std::string(std::strerror(errno)));
+      throw IoError(path, "cannot open for writing: " + std::string(std::strerror(errno)));
     out.write(content.data(), std::streamsize(content.size()));
     out.close();
-    if (!out) throw core::IoError(path, "write failed (disk full?)");
+    if (!out) throw IoError(path, "write failed (disk full?)");
   });
 }
 
@@ -95,16 +95,16 @@ StagingDirectory::StagingDirectory(const std::string& final_dir, bool replace_ex
     : final_(withoutTrailingSeparator(final_dir)), replace_existing_(replace_existing) {
   const std::string name = final_.filename().string();
   if (name.empty() || name == "." || name == "..") {
-    throw core::IoError(final_dir, "is not a directory name that can be written as a whole");
+    throw IoError(final_dir, "is not a directory name that can be written as a whole");
   }
   std::error_code ec;
   if (fs::exists(final_, ec) && !replace_existing_) {
-    throw core::IoError(final_dir, "already exists (pass --force to replace it)");
+    throw IoError(final_dir, "already exists (pass --force to replace it)");
   }
   const fs::path parent = parentOf(final_);
   fs::create_directories(parent, ec);
   if (ec) {
-    throw core::IoError(final_dir,
+    throw IoError(final_dir,
                         "cannot create parent directory " + parent.string() + ": " + ec.message());
   }
   // Hidden and beside the target: same file system for the rename, and an interrupted run
@@ -116,11 +116,11 @@ StagingDirectory::StagingDirectory(const std::string& final_dir, bool replace_ex
       return;
     }
     if (ec) {
-      throw core::IoError(
+      throw IoError(
           final_dir, "cannot create staging directory " + candidate.string() + ": " + ec.message());
     }
   }
-  throw core::IoError(final_dir, "cannot create a unique staging directory");
+  throw IoError(final_dir, "cannot create a unique staging directory");
 }
 
 StagingDirectory::~StagingDirectory() {
@@ -134,12 +134,12 @@ void StagingDirectory::commit() {
   std::error_code ec;
   if (!fs::exists(final_, ec)) {
     fs::rename(staging_, final_, ec);
-    if (ec) throw core::IoError(final_.string(), "cannot move output into place: " + ec.message());
+    if (ec) throw IoError(final_.string(), "cannot move output into place: " + ec.message());
     committed_ = true;
     return;
   }
   if (!replace_existing_) {  // appeared while we were writing
-    throw core::IoError(final_.string(), "already exists (pass --force to replace it)");
+    throw IoError(final_.string(), "already exists (pass --force to replace it)");
   }
   // Move the old output aside before renaming the new one in, so that a failure in between
   // leaves the old output (restored) rather than none; delete it only afterwards.
@@ -147,16 +147,16 @@ void StagingDirectory::commit() {
       parentOf(final_) / ("." + final_.filename().string() + ".old-" + randomSuffix());
   fs::rename(final_, old, ec);
   if (ec) {
-    throw core::IoError(final_.string(), "cannot move the existing output aside: " + ec.message());
+    throw IoError(final_.string(), "cannot move the existing output aside: " + ec.message());
   }
   fs::rename(staging_, final_, ec);
   if (ec) {
     std::error_code ignored;
     fs::rename(old, final_, ignored);
-    throw core::IoError(final_.string(), "cannot move output into place: " + ec.message());
+    throw IoError(final_.string(), "cannot move output into place: " + ec.message());
   }
   committed_ = true;
   fs::remove_all(old, ec);  // a leftover .old-* directory is harmless; the output is complete
 }
 
-}  // namespace semfuse::io
+}  // namespace semfuse::core

@@ -1,4 +1,4 @@
-#include "io/atomic_file.h"
+#include "core/atomic_file.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include "common/test_data.h"
 #include "core/error.h"
 
-namespace semfuse::io {
+namespace semfuse::core {
 namespace {
 
 namespace fs = std::filesystem;
@@ -179,4 +179,4 @@ TEST(StagingDirectory, OutputAppearingDuringTheRunIsNotOverwritten) {
 }
 
 }  // namespace
-}  // namespace semfuse::io
+}  // namespace semfuse::core

@@ -1,0 +1,38 @@
+#pragma once
+/// @file The on-disk cache of fused scenes: one sensor's volumes (core::SensorVolumes) per
+/// .npz file, so that training fuses each scene once.
+
+#include "core/grid.h"
+#include "core/scene_volumes.h"
+
+#include <optional>
+#include <string>
+
+namespace semfuse::io {
+
+/// What a cached file must have been made with to be reused.
+struct SceneCacheKey {
+  double voxel_size_m = 0.05;
+  double band_voxels = 2.0;
+  bool features = false;
+  /// Part of every file name: "v1-vs0.05-b2-f". Bumped (kSceneCacheVersion) when the fusion or
+  /// feature definitions change, so that stale caches are recomputed rather than reused.
+  std::string fileSuffix() const;
+};
+
+/// cache_dir/<sensor>-<key suffix>.npz
+std::string sceneCachePath(const std::string& cache_dir, const std::string& sensor,
+                           const SceneCacheKey& key);
+
+/// The cached volumes of sensor `name` in `path` if the file exists, was made on `grid` and
+/// holds arrays of the right sizes (with features when `key.features`); std::nullopt otherwise.
+/// An unreadable file is reported on stderr and treated as absent (it is then rewritten).
+std::optional<core::SensorVolumes> readSensorCache(const std::string& path, const core::Grid& grid,
+                                                   const std::string& name, int num_labels,
+                                                   bool features);
+
+/// Writes one sensor's volumes atomically (creating the directory). Throws core::IoError.
+void writeSensorCache(const std::string& path, const core::Grid& grid,
+                      const core::SensorVolumes& volumes, int num_labels);
+
+}  // namespace semfuse::io

@@ -1,0 +1,35 @@
+#pragma once
+/// @file A result directory scored against a dataset's ground truth (the `eval` verb,
+/// docs/metrics.md).
+
+#include "core/dataset.h"
+#include "eval/metrics.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace semfuse::pipeline {
+
+struct EvaluationOptions {
+  double threshold_m = 0.05;  ///< of the mesh F-score
+  size_t samples = 200000;    ///< points sampled on each mesh
+  uint64_t seed = 0;          ///< of the mesh sampling
+};
+
+struct Evaluation {
+  eval::VolumeMetrics volumes;
+  std::optional<eval::MeshMetrics> mesh;  ///< when both occupancy surfaces are non-empty
+  nlohmann::json json;                    ///< everything, as metrics.json holds it
+};
+
+/// Reads result_dir's summary.json and volumes.npz (a `fuse` or `reconstruct` output), brings
+/// its labels and observed voxels onto the ground truth's grid (same voxel size), and measures
+/// the volume metrics and the occupancy-surface mesh metrics. Throws std::invalid_argument when
+/// the dataset has no ground truth or other classes, core::IoError naming a malformed file.
+Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& dataset,
+                          const EvaluationOptions& options = {});
+
+}  // namespace semfuse::pipeline

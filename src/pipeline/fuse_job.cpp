@@ -1,0 +1,108 @@
+#include "pipeline/fuse_job.h"
+
+#include "core/timer.h"
+#include "io/result_summary.h"
+#include "io/result_volumes.h"
+#include "mesh/class_surfaces.h"
+#include "pipeline/result_files.h"
+
+#include <omp.h>
+
+namespace semfuse::pipeline {
+
+namespace {
+
+void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser,
+                  const core::TsdfVolume& fused_tsdf, const std::vector<float>& data_term,
+                  const core::LabelVolume& labels) {
+  io::ResultVolumesWriter w(fuser.grid());
+  const int K = fuser.numLabels();
+  w.add("tsdf", fused_tsdf.tsdf);
+  w.add("weight", fused_tsdf.weight);
+  w.add("labels", labels.labels);
+  w.add("data_term", data_term, K);
+  for (size_t s = 0; s < fuser.numSensors(); ++s) {
+    const std::string prefix = "sensor_" + fuser.sensorName(s) + "_";
+    w.add(prefix + "data_term", fuser.semantic(s).normalisedDataTerm(), K);
+    w.add(prefix + "count", fuser.semantic(s).count);
+    w.add(prefix + "tsdf", fuser.tsdf(s).tsdf);
+    w.add(prefix + "weight", fuser.tsdf(s).weight);
+    if (fuser.featuresEnabled()) w.add(prefix + "features", fuser.features(s).features(), core::kNumFeatures);
+  }
+  w.write(path);
+}
+
+nlohmann::json sensorsJson(const core::Dataset& dataset, const fusion::DatasetFusion& run) {
+  const fusion::MultiSensorFuser& fuser = *run.fuser;
+  nlohmann::json sensors = nlohmann::json::array();
+  for (size_t s = 0; s < fuser.numSensors(); ++s) {
+    const core::SensorInfo& info = dataset.sensor(fuser.sensorName(s)).info();
+    int64_t seen = 0;
+    for (uint32_t c : fuser.semantic(s).count) seen += c > 0;
+    sensors.push_back({{"name", info.name},
+                       {"model", info.model},
+                       {"frames", fuser.framesIntegrated(s)},
+                       {"width", info.intrinsics.width},
+                       {"height", info.intrinsics.height},
+                       {"intrinsics", {info.intrinsics.fx, info.intrinsics.fy, info.intrinsics.cx, info.intrinsics.cy}},
+                       {"frame_rate_hz", info.frame_rate_hz},
+                       {"observed_voxels", seen},
+                       {"integrate_seconds", run.integrate_seconds[s]}});
+  }
+  return sensors;
+}
+
+}  // namespace
+
+FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFusionOptions& options,
+                           const JobInfo& info, const std::string& dir, const JobProgress& progress) {
+  const core::Stopwatch total;
+  const fusion::DatasetFusion run = fusion::fuseDataset(dataset, options, progress.stage);
+  const fusion::MultiSensorFuser& fuser = *run.fuser;
+  progress.report("grid: " + fuser.grid().describe());
+
+  const core::Stopwatch combine;
+  const std::vector<float> data_term = fuser.standardDataTerm();
+  const core::LabelVolume labels = fuser.inputLabels();
+  const core::TsdfVolume fused_tsdf = fuser.fusedTsdf();
+  const double combine_s = combine.seconds();
+
+  const core::Stopwatch meshing;
+  nlohmann::json meshes = nlohmann::json::array();
+  meshes.push_back(writeMeshFile(dir, "mesh_tsdf.ply", "tsdf",
+                                 mesh::classColouredTsdfSurface(fused_tsdf, data_term, dataset.labels)));
+  for (auto& m : writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels))
+    meshes.push_back(m);
+  const double mesh_s = meshing.seconds();
+  const core::Stopwatch writing;
+  writeVolumes(dir + "/volumes.npz", fuser, fused_tsdf, data_term, labels);
+  const double write_s = writing.seconds();
+
+  nlohmann::json summary = io::summaryHeader(
+      SEMFUSE_VERSION, info.command_line,
+      {{"path", dataset.root}, {"name", dataset.name}, {"format", info.dataset_format}}, dataset.labels,
+      fuser.grid());
+  summary["bounds_source"] = run.bounds_source;
+  summary["band_m"] = fuser.integrator().bandMetres(fuser.grid().voxel_size_m);
+  summary["max_depth_m"] = options.integrator.max_depth_m;
+  summary["features"] = options.features;
+  summary["fusion"] = "uniform mean of the per-sensor normalised data terms; labels = argmin";
+  // `fuse` makes no random choice; the field is kept so that every output records its seed.
+  summary["seed"] = nullptr;
+  summary["sensors"] = sensorsJson(dataset, run);
+  int64_t num_observed = 0;
+  for (uint8_t o : fuser.observed()) num_observed += o;
+  summary["observed_voxels"] = num_observed;
+  summary["label_counts"] = io::labelCountsJson(labels.labels, dataset.labels);
+  summary["meshes"] = meshes;
+  summary["threads"] = omp_get_max_threads();
+  double integrate_s = 0;
+  for (double x : run.integrate_seconds) integrate_s += x;
+  summary["timings_s"] = {{"bounds", run.bounds_seconds}, {"integrate", integrate_s},
+                          {"combine", combine_s},         {"mesh", mesh_s},
+                          {"write_volumes", write_s},     {"total", total.seconds()}};
+  io::writeSummary(dir, summary);
+  return {fuser.grid(), meshes.size()};
+}
+
+}  // namespace semfuse::pipeline

@@ -1,0 +1,34 @@
+#pragma once
+/// @file A dataset fused into a model's input: the named sensors' volumes on one grid, read
+/// from / written to the fused-scene cache when one is given.
+
+#include "core/dataset.h"
+#include "core/scene_volumes.h"
+#include "fusion/dataset_fusion.h"
+
+#include <string>
+#include <vector>
+
+namespace semfuse::pipeline {
+
+/// Settings of the fusion that produces a model's input (a model records the ones it was
+/// trained with: ModelConfig::voxel_size_m, band_voxels).
+struct ModelInputSettings {
+  double voxel_size_m = 0.05;
+  double band_voxels = 2.0;
+  bool features = true;  ///< learned-confidence models need them
+};
+
+/// Fuses `sensors` of `dataset` on the grid fusion::chooseSceneGrid picks (the ground truth's
+/// when it has one at this voxel size; the ground truth is then attached). A named sensor
+/// without frames gets all-zero volumes (unobserved everywhere) and a warning on stderr; an
+/// unknown name throws std::invalid_argument listing the available ones, and so do sensors of
+/// which none has frames. With `cache_dir` non-empty, each sensor's volumes are read from /
+/// written to cache_dir (io/scene_cache.h) and only the missing ones are fused.
+core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
+                                  const std::vector<std::string>& sensors,
+                                  const ModelInputSettings& settings,
+                                  const std::string& cache_dir = "",
+                                  const fusion::ProgressFn& progress = {});
+
+}  // namespace semfuse::pipeline

@@ -1,0 +1,153 @@
+#include "pipeline/reconstruct_job.h"
+
+#include "core/error.h"
+#include "core/timer.h"
+#include "io/image_io.h"
+#include "io/result_summary.h"
+#include "io/result_volumes.h"
+#include "mesh/class_surfaces.h"
+#include "pipeline/model_input.h"
+#include "pipeline/result_files.h"
+#include "viz/image_views.h"
+
+#include <algorithm>
+
+namespace semfuse::pipeline {
+
+namespace {
+
+/// Horizontal slices of a per-voxel value (top view, +y up), colour-mapped over [0, max]; 0
+/// (unobserved) is black. One picture per height fraction, side by side.
+core::ColorImage horizontalSlices(const std::vector<float>& c, const core::Grid& g,
+                                  const std::vector<double>& fractions, float max_value) {
+  std::vector<core::ColorImage> pictures;
+  const int scale = std::max(1, 320 / std::max(g.dims.x(), g.dims.y()));
+  for (double f : fractions) {
+    const int k = std::clamp(static_cast<int>(f * g.dims.z()), 0, g.dims.z() - 1);
+    core::DepthImage slice(g.dims.x(), g.dims.y());
+    for (int j = 0; j < g.dims.y(); ++j)
+      for (int i = 0; i < g.dims.x(); ++i)
+        slice(i, g.dims.y() - 1 - j) = c[static_cast<size_t>(g.index(i, j, k))];
+    const core::ColorImage rgb = viz::colorizeDepth(slice, 0.f, max_value);
+    pictures.push_back(io::resizeNearest(rgb, rgb.width() * scale, rgb.height() * scale));
+  }
+  return viz::tile(pictures, static_cast<int>(pictures.size()));
+}
+
+/// Confidence pictures (slices at 20 %, 40 %, 60 % of the height) and their summary records.
+nlohmann::json writeConfidences(const std::string& dir, const nn::Reconstruction& r,
+                                const core::SceneVolumes& scene, const std::vector<std::string>& sensors) {
+  nlohmann::json records = nlohmann::json::array();
+  for (size_t s = 0; s < r.confidences.size(); ++s) {
+    const auto& count = scene.sensors[static_cast<size_t>(scene.findSensor(sensors[s]))].count;
+    const ConfidenceStats stats = confidenceStats(r.confidences[s], count);
+    const std::string file = "confidence_" + fileSafe(sensors[s]) + ".png";
+    io::writePng(dir + "/" + file,
+                 horizontalSlices(r.confidences[s], r.grid, {0.2, 0.4, 0.6}, std::max(stats.max, 1e-6f)));
+    records.push_back({{"sensor", sensors[s]}, {"mean_observed", stats.mean_observed}, {"max", stats.max},
+                       {"observed_voxels", stats.observed_voxels}, {"slices", file}});
+  }
+  return records;
+}
+
+}  // namespace
+
+SensorChoice chooseSensors(const nn::ModelConfig& model, const core::Dataset& dataset,
+                           const std::vector<std::string>& requested) {
+  SensorChoice choice;
+  if (!requested.empty()) {
+    choice.sensors = requested;
+    return choice;
+  }
+  if (model.fusion != nn::SensorFusion::kStandard) return choice;
+  for (const auto& s : model.sensors)
+    for (const auto& d : dataset.sensors)
+      if (d.info().name == s) return choice;
+  for (const auto& d : dataset.sensors) choice.sensors.push_back(d.info().name);
+  choice.averages_all_of_the_dataset = true;
+  return choice;
+}
+
+ConfidenceStats confidenceStats(const std::vector<float>& c, const std::vector<float>& count) {
+  ConfidenceStats stats;
+  double sum = 0;
+  for (size_t v = 0; v < c.size(); ++v)
+    if (count[v] > 0) sum += c[v], ++stats.observed_voxels, stats.max = std::max(stats.max, c[v]);
+  stats.mean_observed = stats.observed_voxels ? sum / static_cast<double>(stats.observed_voxels) : 0.0;
+  return stats;
+}
+
+ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const std::string& model_path,
+                                         const core::Dataset& dataset, const ReconstructRequest& request,
+                                         const JobInfo& info, const std::string& dir,
+                                         const JobProgress& progress) {
+  const core::Stopwatch total;
+  const nn::ModelConfig& config = model.config();
+  const SensorChoice choice = chooseSensors(config, dataset, request.sensors);
+  if (choice.averages_all_of_the_dataset)
+    progress.report("note: the dataset has none of the model's sensors; averaging all " +
+                    std::to_string(choice.sensors.size()) + " of its sensors");
+  if (!choice.sensors.empty()) model.useSensors(choice.sensors);
+  std::string sensor_list;
+  for (const auto& s : config.sensors) sensor_list += (sensor_list.empty() ? "" : ",") + s;
+  progress.report("semfuse reconstruct: " + dataset.root + " with " + model_path + " (" +
+                  nn::toString(config.fusion) + " fusion, sensors " + sensor_list + ")");
+  const std::string mismatch = dataset.labels.mismatch(config.labels);
+  if (!mismatch.empty())
+    throw core::ModelError("dataset '" + dataset.root + "' does not have the classes of model " +
+                           model_path + ": " + mismatch);
+
+  ModelInputSettings settings;
+  settings.voxel_size_m = request.voxel_size_m > 0 ? request.voxel_size_m : config.voxel_size_m;
+  settings.band_voxels = config.band_voxels;
+  settings.features = config.fusion == nn::SensorFusion::kLearned;
+  const core::Stopwatch fusing;
+  const fusion::ProgressFn fuse_progress = [&](const std::string& stage, size_t done, size_t n) {
+    if (progress.stage) progress.stage("fuse " + stage, done, n);
+  };
+  const core::SceneVolumes scene = fuseModelInput(dataset, config.sensors, settings, "", fuse_progress);
+  const double fuse_s = fusing.seconds();
+  model.checkCompatible(scene, "dataset '" + dataset.root + "'");
+  progress.report("grid: " + scene.grid.describe());
+
+  nn::ReconstructOptions ro;
+  ro.tile_voxels = request.tile_voxels;
+  ro.margin_voxels = request.margin_voxels;
+  ro.progress = [&](size_t done, size_t n) {
+    if (progress.stage) progress.stage("reconstruct", done, n);
+  };
+  const core::Stopwatch network;
+  const nn::Reconstruction r = model.reconstruct(scene, ro);
+  const double net_s = network.seconds();
+
+  const core::Stopwatch writing;
+  const int K = r.num_labels;
+  io::ResultVolumesWriter volumes(r.grid);
+  volumes.add("labels", r.labels.labels);
+  volumes.add("probabilities", r.probabilities, K);
+  volumes.add("count", scene.totalCount());
+  for (size_t s = 0; s < r.confidences.size(); ++s) volumes.add("confidence_" + config.sensors[s], r.confidences[s]);
+  volumes.write(dir + "/volumes.npz");
+  const nlohmann::json confidences = writeConfidences(dir, r, scene, config.sensors);
+  const nlohmann::json meshes =
+      writeClassMeshes(dir, mesh::probabilityClassSurfaces(r.probabilities, r.labels, dataset.labels), dataset.labels);
+  const double write_s = writing.seconds();
+
+  nlohmann::json summary = io::summaryHeader(
+      SEMFUSE_VERSION, info.command_line,
+      {{"path", dataset.root}, {"name", dataset.name}, {"format", info.dataset_format}}, dataset.labels, r.grid);
+  summary["model"] = {{"path", model_path}, {"config", nn::toJson(config)}, {"parameters", model.numParameters()}};
+  summary["sensors"] = config.sensors;
+  summary["tiles"] = {{"count", r.tiles}, {"tile_voxels", r.tile_voxels}, {"margin_voxels", r.margin_voxels}};
+  summary["confidences"] = confidences;
+  summary["meshes"] = meshes;
+  summary["label_counts"] = io::labelCountsJson(r.labels.labels, dataset.labels);
+  // Inference is deterministic; the seed that made the model is recorded with it.
+  const nlohmann::json& training = model.training();
+  summary["seed"] = training.is_object() && training.contains("seed") ? training["seed"] : nlohmann::json();
+  summary["timings_s"] = {{"fuse", fuse_s}, {"network", net_s}, {"write", write_s}, {"total", total.seconds()}};
+  io::writeSummary(dir, summary);
+  return {r.grid, meshes.size(), confidences.size(), r.tiles, net_s};
+}
+
+}  // namespace semfuse::pipeline

@@ -1,0 +1,61 @@
+#pragma once
+/// @file A dataset reconstructed by a trained model into a result directory (the `reconstruct`
+/// verb): labels, class probabilities, per-class meshes, per-sensor confidences, summary
+/// (docs/outputs.md).
+
+#include "core/dataset.h"
+#include "core/grid.h"
+#include "nn/reconstruction_model.h"
+#include "pipeline/fuse_job.h"
+#include "pipeline/job_progress.h"
+
+#include <string>
+#include <vector>
+
+namespace semfuse::pipeline {
+
+/// The sensors a model reads from a dataset. `requested` non-empty: exactly those (standard
+/// models only, nn::ReconstructionModel::useSensors). Else the model's own; but a standard
+/// model — the uniform mean has no per-sensor weights — applied to a dataset that has none of
+/// its sensors averages all of the dataset's (`averages_all_of_the_dataset`). Empty `sensors`:
+/// keep the model's.
+struct SensorChoice {
+  std::vector<std::string> sensors;
+  bool averages_all_of_the_dataset = false;
+};
+SensorChoice chooseSensors(const nn::ModelConfig& model, const core::Dataset& dataset,
+                           const std::vector<std::string>& requested);
+
+/// Statistics of one sensor's confidence over the voxels it observed (count > 0).
+struct ConfidenceStats {
+  double mean_observed = 0;
+  float max = 0;
+  int64_t observed_voxels = 0;
+};
+ConfidenceStats confidenceStats(const std::vector<float>& confidence, const std::vector<float>& count);
+
+struct ReconstructRequest {
+  std::vector<std::string> sensors;  ///< see chooseSensors
+  double voxel_size_m = 0;           ///< 0: the model's
+  int tile_voxels = 0;               ///< nn::ReconstructOptions
+  int margin_voxels = nn::kDefaultTileMargin;
+};
+
+struct ReconstructReport {
+  core::Grid grid;
+  size_t meshes = 0, confidence_maps = 0;
+  int tiles = 1;
+  double network_seconds = 0;
+};
+
+/// Fuses the model's sensors of `dataset` (pipeline/model_input.h, the model's band and voxel
+/// size), runs the model on the whole scene (tiled when it does not fit) and writes
+/// volumes.npz, mesh_<class>.ply, confidence_<sensor>.png and summary.json into `dir` (existing
+/// and empty; the caller stages it). Throws core::ModelError naming the dataset and model when
+/// they do not fit together; progress stages "fuse <sensor>" and "reconstruct".
+ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const std::string& model_path,
+                                         const core::Dataset& dataset, const ReconstructRequest& request,
+                                         const JobInfo& info, const std::string& dir,
+                                         const JobProgress& progress = {});
+
+}  // namespace semfuse::pipeline

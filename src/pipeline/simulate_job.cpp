@@ -1,0 +1,117 @@
+#include "pipeline/simulate_job.h"
+
+#include "core/atomic_file.h"
+#include "core/palette.h"
+#include "core/timer.h"
+#include "io/image_io.h"
+#include "io/native_dataset.h"
+#include "io/ply.h"
+#include "io/splits.h"
+#include "viz/image_views.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <filesystem>
+
+namespace semfuse::pipeline {
+
+namespace {
+
+core::ColorImage topDown(const sim::Scene& scene, const std::vector<core::RigidTransform>& path) {
+  const Eigen::Vector3f lo = scene.boundsMin(), hi = scene.boundsMax();
+  viz::TopDownCanvas canvas(lo.head<2>().cast<double>(), hi.head<2>().cast<double>(), 100);
+  const int free_label = static_cast<int>(scene.classes.size());
+  for (const auto& r : scene.footprint)
+    canvas.fillRect({0.5 * (r[0] + r[2]), 0.5 * (r[1] + r[3])}, {0.5 * (r[2] - r[0]), 0.5 * (r[3] - r[1])}, 0,
+                    {245, 245, 235});
+  // Walls first, then furniture from low to high so that objects on tables stay visible.
+  std::vector<const sim::Solid*> solids;
+  for (const auto& s : scene.solids)
+    if (s.label != 0 && s.label != 1) solids.push_back(&s);  // ceiling and floor would cover all
+  std::stable_sort(solids.begin(), solids.end(), [](const sim::Solid* a, const sim::Solid* b) {
+    return a->centre.z() + a->half_extent.z() < b->centre.z() + b->half_extent.z();
+  });
+  for (const sim::Solid* s : solids) {
+    const auto c = core::labelColor(s->label, free_label);
+    if (s->shape == sim::Solid::Shape::kCylinder)
+      canvas.fillCircle(s->centre.head<2>().cast<double>(), s->half_extent.x(), c);
+    else
+      canvas.fillRect(s->centre.head<2>().cast<double>(), s->half_extent.head<2>().cast<double>(), s->yaw_rad, c);
+  }
+  for (size_t i = 0; i + 1 < path.size(); ++i)
+    canvas.line(path[i].translation().head<2>(), path[i + 1].translation().head<2>(), {20, 20, 20}, 2);
+  if (!path.empty()) {
+    const Eigen::Vector3d p = path[0].translation(), f = path[0].rotation().col(2);
+    canvas.line(p.head<2>(), p.head<2>() + 0.4 * f.head<2>(), {200, 0, 0}, 3);  // first view direction
+  }
+  return canvas.image();
+}
+
+/// Contact sheet of one sensor: for a few frames, depth (colour-mapped), labels, intensity.
+void writePreview(const core::SensorStream& s, int free_label, const std::string& path) {
+  std::vector<core::ColorImage> tiles;
+  const size_t n = s.size();
+  const size_t shown = std::min<size_t>(4, n);
+  for (size_t k = 0; k < shown; ++k) {
+    const core::Frame f = s.load(k * n / shown);
+    tiles.push_back(viz::colorizeDepth(f.depth_m, 0.3f, 6.0f));
+    tiles.push_back(f.labels.empty() ? core::ColorImage(f.depth_m.width(), f.depth_m.height(), 3, 0)
+                                     : viz::colorizeLabels(f.labels, free_label));
+    tiles.push_back(f.intensity.empty() ? core::ColorImage(f.depth_m.width(), f.depth_m.height(), 3, 0)
+                                        : viz::grayToColor(f.intensity));
+  }
+  io::writePng(path, viz::tile(tiles, 3));
+}
+
+}  // namespace
+
+SimulateReport simulateToDirectory(const sim::SimulationOptions& options, const std::string& out,
+                                   bool preview, const JobProgress& progress) {
+  const core::Stopwatch total;
+  options.validate();
+  const std::vector<sim::SensorSpec> specs = sim::sensorSpecs(options);
+  nlohmann::json summary;
+  summary["seed"] = options.seed;
+  summary["scenes"] = nlohmann::json::array();
+  double render_s = 0;
+  for (int si = 0; si < options.scenes; ++si) {
+    const sim::SimulatedScene sim_scene = sim::simulateScene(options, specs, si);
+    const core::Dataset& ds = sim_scene.dataset;
+    size_t frames = 0;
+    for (const auto& s : ds.sensors) frames += s.size();
+    const std::string dir = out + "/" + ds.name;
+    const core::Stopwatch writing;
+    io::writeNativeDataset(ds, dir, 5000, [&](size_t done, size_t) {
+      if (progress.stage) progress.stage(ds.name, done, frames);
+    });
+    render_s += writing.seconds();
+    io::writePly(dir + "/scene.ply", sim::classColouredMesh(*sim_scene.scene));
+    if (preview) {
+      std::filesystem::create_directories(dir + "/preview");
+      io::writePng(dir + "/preview/layout.png", topDown(*sim_scene.scene, sim_scene.trajectory));
+      for (const auto& s : ds.sensors)
+        writePreview(s, ds.labels.freeLabel(), dir + "/preview/" + s.info().name + ".png");
+    }
+    summary["scenes"].push_back({{"name", ds.name},
+                                 {"seed", sim_scene.seed},
+                                 {"triangles", sim_scene.scene->mesh.triangles.size()},
+                                 {"solids", sim_scene.scene->solids.size()}});
+  }
+  io::writeSplits(out, sim::splitScenes(options));
+
+  nlohmann::json sensors = nlohmann::json::array();
+  for (const auto& s : specs)
+    sensors.push_back({{"name", s.name}, {"model", s.model}, {"width", s.intrinsics.width},
+                       {"height", s.intrinsics.height}, {"fx", s.intrinsics.fx},
+                       {"frame_rate_hz", s.frame_rate_hz}, {"frame_step", s.frame_step},
+                       {"stereo_baseline_m", s.stereo_baseline_m}});
+  summary["sensors"] = sensors;
+  summary["frames"] = options.frames;
+  summary["voxel_size_m"] = options.voxel_size_m;
+  // No timings: equal seeds give equal files.
+  core::writeTextFile(out + "/simulation.json", summary.dump(2) + "\n");
+  return {options.scenes, render_s, total.seconds()};
+}
+
+}  // namespace semfuse::pipeline
