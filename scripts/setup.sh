@@ -16,7 +16,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 
-# DESIGN.md §10. libopenblas0-openmp: without it LibTorch's matrix products run on reference BLAS.
+# docs/method.md §10. libopenblas0-openmp: without it LibTorch's matrix products run on reference BLAS.
 packages=(
   build-essential cmake ninja-build pkg-config ccache git
   libeigen3-dev libopencv-dev libembree-dev libcli11-dev nlohmann-json3-dev

@@ -13,12 +13,15 @@ std::vector<float> FeatureVolume::features() const {
     const float* s = &sum[v * kNumFeatures];
     float* o = &out[v * kNumFeatures];
     const float inv = 1.f / static_cast<float>(count[v]);
-    for (int k = 0; k < 11; ++k) o[k] = s[k] * inv;
+    // Depth patch and gradient statistics: means over the observing frames.
+    constexpr int kNcc = kNccFeatures.first;
+    for (int k = 0; k < kNcc; ++k) o[k] = s[k] * inv;
+    // NCC: mean and std over the frames with a valid NCC (sum and sum of squares stored).
     if (ncc_count[v] > 0) {
-      const float mean = s[11] / static_cast<float>(ncc_count[v]);
-      const float var = s[12] / static_cast<float>(ncc_count[v]) - mean * mean;
-      o[11] = mean;
-      o[12] = std::sqrt(std::max(0.f, var));
+      const float mean = s[kNcc] / static_cast<float>(ncc_count[v]);
+      const float var = s[kNcc + 1] / static_cast<float>(ncc_count[v]) - mean * mean;
+      o[kNcc] = mean;
+      o[kNcc + 1] = std::sqrt(std::max(0.f, var));
     }
   }
   return out;

@@ -1,5 +1,5 @@
 #pragma once
-/// @file Dense axis-aligned voxel grids and their world↔voxel transforms (DESIGN.md §2).
+/// @file Dense axis-aligned voxel grids and their world↔voxel transforms (docs/method.md §2).
 
 #include <Eigen/Core>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file The per-sensor semantic data term f_s and observation count n_s (DESIGN.md §3).
+/// @file The per-sensor semantic data term f_s and observation count n_s (docs/method.md §3).
 
 #include "core/grid.h"
 

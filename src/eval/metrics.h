@@ -1,5 +1,5 @@
 #pragma once
-/// @file Reconstruction metrics against a ground-truth label volume (DESIGN.md §7;
+/// @file Reconstruction metrics against a ground-truth label volume (docs/method.md §7;
 /// definitions in docs/metrics.md).
 
 #include "core/label_set.h"

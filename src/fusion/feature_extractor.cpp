@@ -124,8 +124,8 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
               s[n] += value;
             }
           const size_t pix = static_cast<size_t>(v) * w + u;
-          s[9] += grad_mean[pix];
-          s[10] += grad_std[pix];
+          s[core::kGradientFeatures.first] += grad_mean[pix];
+          s[core::kGradientFeatures.first + 1] += grad_std[pix];
           ++features->count[idx];
           if (!stereo) continue;
           // The voxel's own disparity gives its matching position in the right image.
@@ -143,8 +143,8 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
             }
             ncc = std::clamp((cross / 25.f - left_mean[pix] * right_mean[rpix]) / (sl * sr), -1.f, 1.f);
           }
-          s[11] += ncc;
-          s[12] += ncc * ncc;
+          s[core::kNccFeatures.first] += ncc;
+          s[core::kNccFeatures.first + 1] += ncc * ncc;
           ++features->ncc_count[idx];
         }
       }

@@ -15,7 +15,7 @@
 
 namespace semfuse::fusion {
 
-/// Owns the per-sensor volumes (DESIGN.md §3) and integrates their frames. Sensors are fused
+/// Owns the per-sensor volumes (docs/method.md §3) and integrates their frames. Sensors are fused
 /// separately so that later stages can weigh them (learned confidences) or average them
 /// (the "standard" baseline, standardDataTerm()).
 class MultiSensorFuser {

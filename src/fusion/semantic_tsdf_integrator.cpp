@@ -13,7 +13,7 @@ namespace semfuse::fusion {
 namespace {
 
 
-/// How a frame supplies the per-pixel label distribution p_l (DESIGN.md §3).
+/// How a frame supplies the per-pixel label distribution p_l (docs/method.md §3).
 enum class LabelSource { kUniform, kOneHot, kProbabilities };
 
 struct FrameView {

@@ -1,6 +1,6 @@
 #pragma once
 /// @file Projective integration of one depth frame into a sensor's semantic data term and
-/// classic TSDF (DESIGN.md §3).
+/// classic TSDF (docs/method.md §3).
 
 #include "core/camera.h"
 #include "core/frame.h"

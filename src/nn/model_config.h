@@ -43,7 +43,7 @@ struct ModelConfig {
   /// The sensors the model was trained with, in input order (learned models need exactly these).
   std::vector<std::string> sensors;
   FeatureSelection features;
-  // Solver (DESIGN.md §5).
+  // Solver (docs/method.md §5).
   int levels = 3;
   int iterations = 50;
   double sigma = 0.2;

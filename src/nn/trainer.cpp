@@ -3,11 +3,11 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/random.h"
+#include "core/timer.h"
 #include "nn/internal/model_impl.h"
 #include "nn/internal/training_step.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -240,7 +240,7 @@ struct Trainer::Impl {
   }
 
   EpochRecord trainEpoch(const ProgressFn& progress) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const core::Stopwatch clock;
     const int epoch = epochs_done + 1;
     // Crops depend only on (seed, epoch): a resumed run draws exactly the same ones.
     std::mt19937_64 rng(core::mixSeed(options.seed ^ core::mixSeed(static_cast<uint64_t>(epoch))));
@@ -289,7 +289,7 @@ struct Trainer::Impl {
     rec.mean.loss /= rec.steps;
     rec.mean.semantic /= rec.steps;
     rec.mean.free /= rec.steps;
-    rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rec.seconds = clock.seconds();
     ++epochs_done;
     return rec;
   }

@@ -1,5 +1,5 @@
 #pragma once
-/// @file Procedural semantic indoor scenes (DESIGN.md §8): a triangle mesh with per-triangle
+/// @file Procedural semantic indoor scenes (docs/method.md §8): a triangle mesh with per-triangle
 /// class and material for rendering, plus the solids it was built from for ground truth.
 
 #include "core/triangle_mesh.h"

@@ -1,5 +1,5 @@
 #pragma once
-/// @file Simulated depth sensors (DESIGN.md §8). Each turns what the renderer sees into the
+/// @file Simulated depth sensors (docs/method.md §8). Each turns what the renderer sees into the
 /// frame a real sensor of that kind would deliver, with its characteristic failure modes.
 
 #include <memory>

@@ -1,4 +1,4 @@
-// The fused inference kernels against the operator-by-operator iteration (issue 4: inference speed).
+// The fused inference kernels against the operator-by-operator iteration (inference speed).
 #include "nn/internal/fused_primal_dual.h"
 #include "nn/internal/primal_dual_net.h"
 

@@ -1,5 +1,5 @@
 // Tests of the model facade: checkpoints, compatibility errors, sensor combination, the loss,
-// confidences at the start, and whole-scene inference (issues 4 and 5).
+// confidences at the start, and whole-scene inference.
 #include "nn/internal/model_impl.h"
 #include "nn/internal/training_step.h"
 #include "nn/reconstruction_model.h"

@@ -1,4 +1,4 @@
-// Tests of the unrolled multi-level primal-dual network (DESIGN.md §5, issue 4).
+// Tests of the unrolled multi-level primal-dual network (docs/method.md §5).
 #include "nn/internal/primal_dual_net.h"
 
 #include <gtest/gtest.h>

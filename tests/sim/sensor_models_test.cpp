@@ -1,4 +1,4 @@
-// Tests of the simulated sensors (DESIGN.md §8) on hand-built rendered views, so that each
+// Tests of the simulated sensors (docs/method.md §8) on hand-built rendered views, so that each
 // noise model is checked against its specification without the renderer.
 
 #include "sim/sensor_models.h"
@@ -113,7 +113,7 @@ TEST(SensorModels, PreQuantisationSigmaGivesTargetStdAfterRounding) {
 }
 
 // Nguyen et al. 2012 measured σ_z on real (quantised) output: the simulated total std on a
-// fronto-parallel wall must match it (DESIGN.md §8), here within 10 %.
+// fronto-parallel wall must match it (docs/method.md §8), here within 10 %.
 TEST(SensorModels, KinectTotalStdMatchesNguyen) {
   const auto K = camera(640, 480);
   for (double z : {1.0, 3.0, 0.8, 1.37, 2.2, 4.0}) {

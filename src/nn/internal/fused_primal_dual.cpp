@@ -224,7 +224,7 @@ void FusedPrimalDual::dualStep(int64_t l) {
       float* m = lv.m.data() + lv.padded(z, y, 0) * 3 * K;
       float* lambda = lv.lambda.data() + (z * lv.ny + y) * lv.nx;
       const float* cross = coupled ? coupling_dual_.data() + ((z / 2) * cny + y / 2) * cnx * width : nullptr;
-      // DESIGN.md §5 steps 1–2 for the voxels of this group (PrimalDualNetImpl::iterate).
+      // docs/method.md §5 steps 1–2 for the voxels of this group (PrimalDualNetImpl::iterate).
       auto step = [&](int64_t x0, const float* acc, int n) {
         for (int r = 0; r < n; ++r) {
           const int64_t x = x0 + r;
@@ -323,7 +323,7 @@ void FusedPrimalDual::primalStep(int64_t l) {
       const float* lambda = lv.lambda.data() + (z * lv.ny + y) * lv.nx;
       const int64_t cz = upsampled ? z / 2 : z, cy = upsampled ? y / 2 : y;
       const float* cross = coupled ? coupling_primal_.data() + (cz * cny + cy) * cnx * width : nullptr;
-      // DESIGN.md §5 steps 3–4 (PrimalDualNetImpl::iterate).
+      // docs/method.md §5 steps 3–4 (PrimalDualNetImpl::iterate).
       auto step = [&](int64_t x0, const float* acc, int n) {
         for (int r = 0; r < n; ++r) {
           const int64_t x = x0 + r;

@@ -9,7 +9,7 @@ namespace F = torch::nn::functional;
 
 namespace {
 
-constexpr int64_t kEncoderKernel = 5;  // R's conv5³ (DESIGN.md §5)
+constexpr int64_t kEncoderKernel = 5;  // R's conv5³ (docs/method.md §5)
 constexpr int64_t kRegKernel = 2;      // W's 2×2×2 kernels
 constexpr double kRegInitStd = 0.001;  // W ~ N(0, 0.001²)
 constexpr double kEncInitStd = 0.01;   // R ~ N(0, 0.01²); R′ uses 0.01·s
@@ -178,7 +178,7 @@ void PrimalDualNetImpl::iterate(PrimalDualState& s, const std::vector<torch::Ten
   const int64_t L = options_.levels();
   const double sigma = options_.sigma(), tau = options_.tau();
   auto dualStep = [&](int64_t l) {
-    // DESIGN.md §5 step 1: m_ℓ ← Π(m_ℓ + σ[W1_ℓ ū_ℓ + Up(W2_ℓ ū_{ℓ+1})]); no coupling at ℓ = L−1.
+    // docs/method.md §5 step 1: m_ℓ ← Π(m_ℓ + σ[W1_ℓ ū_ℓ + Up(W2_ℓ ū_{ℓ+1})]); no coupling at ℓ = L−1.
     torch::Tensor grad = applyW1(l, s.u_bar[l]);
     if (l + 1 < L) grad = grad + applyCross(l, s.u_bar[l + 1]);
     s.m[l] = projectUnitBalls(s.m[l] + sigma * grad);

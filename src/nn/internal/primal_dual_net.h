@@ -1,7 +1,7 @@
 #pragma once
 /// @file The learned multi-level primal-dual reconstruction network of Cherabier et al., "Learning
-/// Priors for Semantic 3D Reconstruction" (ECCV 2018), as specified in DESIGN.md §5. Internal:
-/// this header includes LibTorch; the public nn headers hide it behind a pimpl (STYLE.md §4).
+/// Priors for Semantic 3D Reconstruction" (ECCV 2018), as specified in docs/method.md §5. Internal:
+/// this header includes LibTorch; the public nn headers hide it behind a pimpl (docs/architecture.md).
 ///
 /// Tensors are NCDHW: N = batch, C = labels K (or 3K for a dual), D = z, H = y, W = x. Our grids
 /// store x fastest, so a core volume laid out [z][y][x][K] becomes [1, K, nz, ny, nx] after a
@@ -14,7 +14,7 @@
 
 namespace semfuse::nn::internal {
 
-/// Hyper-parameters of PrimalDualNet; the defaults are the reference network's (DESIGN.md §5).
+/// Hyper-parameters of PrimalDualNet; the defaults are the reference network's (docs/method.md §5).
 struct PrimalDualNetOptions {
   explicit PrimalDualNetOptions(int64_t num_labels) : num_labels_(num_labels) {}
   /// Throws std::invalid_argument for K < 2, L < 1, N < 0 or non-positive step sizes / scale.
@@ -53,7 +53,7 @@ struct PrimalDualState {
 };
 
 /// R: conv5³(K→K) → ReLU → conv5³ → ReLU → conv5³, "SAME" (symmetric) padding 2, used as a
-/// residual R(x) added to its input (data encoding R_ℓ, output decoding R′; DESIGN.md §5).
+/// residual R(x) added to its input (data encoding R_ℓ, output decoding R′; docs/method.md §5).
 class ResidualEncoderImpl : public torch::nn::Module {
  public:
   /// Weights ~ N(0, init_std²), biases 0.
@@ -79,7 +79,7 @@ class PrimalDualLevelImpl : public torch::nn::Module {
 TORCH_MODULE(PrimalDualLevel);
 
 /// Unrolled multi-level Chambolle–Pock solver of min_u Σ_x ‖(W u)(x)‖₂ + ⟨f̃, u⟩ on the label
-/// simplex, with learned W, data encoding and output decoding (DESIGN.md §5). Children are
+/// simplex, with learned W, data encoding and output decoding (docs/method.md §5). Children are
 /// registered once as "level0".."level{L−1}" and "decoder"; forward() loops the iterations.
 class PrimalDualNetImpl : public torch::nn::Module {
  public:
@@ -100,7 +100,7 @@ class PrimalDualNetImpl : public torch::nn::Module {
   std::vector<torch::Tensor> encode(const torch::Tensor& f);
   /// u = ū = 1/K, m = 0, λ = 0 on every level, shaped after the encoded data terms.
   PrimalDualState initialState(const std::vector<torch::Tensor>& f_tilde) const;
-  /// One multi-level iteration in place (DESIGN.md §5 steps 1–4 on every level).
+  /// One multi-level iteration in place (docs/method.md §5 steps 1–4 on every level).
   void iterate(PrimalDualState& state, const std::vector<torch::Tensor>& f_tilde);
   /// `n` iterations as one checkpointed autograd node: run without a graph, recomputed with one
   /// in the backward pass (used by solve when checkpoint_segment > 0 and grad mode is on).
@@ -141,7 +141,7 @@ class PrimalDualNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(PrimalDualNet);
 
-/// Nearest-neighbour ×2 upsampling of an NCDHW tensor (Up in DESIGN.md §5).
+/// Nearest-neighbour ×2 upsampling of an NCDHW tensor (Up in docs/method.md §5).
 torch::Tensor upsample2(const torch::Tensor& x);
 /// Upᵀ: the sum over each 2×2×2 block (the exact adjoint of upsample2).
 torch::Tensor upsample2Adjoint(const torch::Tensor& x);

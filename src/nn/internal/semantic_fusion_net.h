@@ -1,6 +1,6 @@
 #pragma once
 /// @file The whole learned model as one LibTorch module: per-sensor confidence networks
-/// (DESIGN.md §4), the confidence-weighted (or uniform) combination of the sensors' data terms,
+/// (docs/method.md §4), the confidence-weighted (or uniform) combination of the sensors' data terms,
 /// and the primal-dual reconstruction network (§5). Internal: includes LibTorch.
 
 #include "nn/internal/primal_dual_net.h"

@@ -19,7 +19,7 @@ struct TrainingBatch {
   torch::Tensor ground_truth;          ///< [N, D, H, W] int64, label index or −1 (unknown)
 };
 
-/// L = L_s + λ_f L_f (DESIGN.md §6): mean cross-entropy of log_softmax(logits) over the
+/// L = L_s + λ_f L_f (docs/method.md §6): mean cross-entropy of log_softmax(logits) over the
 /// ground-truth occupied voxels (L_s) and over the free voxels (L_f); unknown voxels (−1) are
 /// excluded; a term without voxels is 0. Fills `parts` with the detached values.
 torch::Tensor semanticLoss(const torch::Tensor& logits, const torch::Tensor& ground_truth,

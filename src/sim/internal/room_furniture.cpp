@@ -1,5 +1,5 @@
 // Stage 2 of the room generator: furniture of the SSCNet-11 classes built from boxes and
-// cylinders, placed by rejection sampling (DESIGN.md §8), then small objects on the support
+// cylinders, placed by rejection sampling (docs/method.md §8), then small objects on the support
 // surfaces the furniture offers. Regularities the learned prior should find: big pieces stand
 // with their back to a wall and face the room, chairs surround tables and face them, nightstands
 // flank beds, TVs stand on low furniture facing the sofa, objects lie on horizontal surfaces.

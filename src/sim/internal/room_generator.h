@@ -1,5 +1,5 @@
 #pragma once
-/// @file Entry of the procedural room generator (DESIGN.md §8); scene.cpp adds the mesh.
+/// @file Entry of the procedural room generator (docs/method.md §8); scene.cpp adds the mesh.
 
 #include <cstdint>
 

@@ -1,7 +1,7 @@
 #pragma once
 /// @file Material palette of generated rooms: surface kinds with realistic ranges of albedo,
 /// texture contrast and scale, so that stereo fails on textureless paint and structured light
-/// on dark or specular surfaces (DESIGN.md §8).
+/// on dark or specular surfaces (docs/method.md §8).
 
 #include "sim/internal/scene_random.h"
 #include "sim/scene.h"

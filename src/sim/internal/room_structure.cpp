@@ -1,5 +1,5 @@
 // Stage 1 of the room generator: footprint, floor, ceiling, and walls with door and window
-// openings (DESIGN.md §8). Everything is built in a canonical frame, the room's bounding box
+// openings (docs/method.md §8). Everything is built in a canonical frame, the room's bounding box
 // being [0, w] x [0, d] with the L-shape's notch (if any) at the (+x, +y) corner; the generator
 // mirrors the finished room afterwards.
 

@@ -1,5 +1,5 @@
 #pragma once
-/// @file The per-model noise of the simulated sensors (DESIGN.md §8), on already-rendered
+/// @file The per-model noise of the simulated sensors (docs/method.md §8), on already-rendered
 /// views, so that each model can be tested without the renderer. sensor_models.cpp renders
 /// and then calls these.
 

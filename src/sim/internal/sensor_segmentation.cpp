@@ -1,4 +1,4 @@
-// Realistic 2D segmentation errors (DESIGN.md §8): what a semantic segmentation network gets
+// Realistic 2D segmentation errors (docs/method.md §8): what a semantic segmentation network gets
 // wrong is mostly where classes meet (boundaries a few pixels off, uncertain pixels) and,
 // occasionally, whole parts of an object given a wrong class.
 
@@ -9,17 +9,9 @@
 #include "core/frame.h"
 #include "sim/internal/sensor_noise.h"
 
+#include "core/random.h"
+
 namespace semfuse::sim::internal {
-namespace {
-
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-}  // namespace
 
 core::LabelImage corruptSegmentation(const core::LabelImage& truth, int num_classes,
                                      std::mt19937_64& rng, const SegmentationNoise& noise) {
@@ -60,7 +52,7 @@ core::LabelImage corruptSegmentation(const core::LabelImage& truth, int num_clas
           if (b == a || b == core::kNoLabel) continue;
           const uint16_t lo = std::min(a, b), hi = std::max(a, b);
           const uint64_t key =
-              splitmix64(salt ^ (c * 0x100000001B3ull) ^ (static_cast<uint64_t>(lo) << 16) ^ hi);
+              core::mixSeed(salt ^ (c * 0x100000001B3ull) ^ (static_cast<uint64_t>(lo) << 16) ^ hi);
           if (((key & 1) ? lo : hi) != b) continue;  // a wins this pair here: a stays
           best_d2 = d2;
           best = b;

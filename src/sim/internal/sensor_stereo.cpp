@@ -1,4 +1,4 @@
-// Stereo sensors (DESIGN.md §8): the real OpenCV block matchers on a rendered, rectified pair,
+// Stereo sensors (docs/method.md §8): the real OpenCV block matchers on a rendered, rectified pair,
 // so that their failure modes (textureless regions, occlusions, repetitive texture, the
 // unmatched left band) are the genuine ones.
 

@@ -1,0 +1,139 @@
+// Whole-dataset fusion: the one rule that picks a scene's grid, automatic bounds, errors on
+// bad sensor selections, and the per-sensor volumes handed to the networks.
+#include "fusion/dataset_fusion.h"
+
+#include "common/wall_dataset.h"
+#include "fusion/scene_bounds.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+namespace semfuse::fusion {
+namespace {
+
+TEST(SceneBounds, HoldTheBackProjectedDepthAndTheCamerasExactly) {
+  const core::Dataset ds = test::wallDataset(2);
+  BoundsOptions o;
+  o.outlier_fraction = 0;
+  o.margin_m = 0.1;
+  const auto [lo, hi] = estimateSceneBounds({&ds.sensors[0]}, o);
+  // Every 4th pixel of 80 × 60 on the wall z = 2 (fx = fy = 40 / tan 30°, cx = 39.5, cy = 29.5),
+  // plus the camera at the origin.
+  const double f = 40.0 / std::tan(M_PI / 6);
+  EXPECT_NEAR(lo.x(), (0 - 39.5) / f * 2 - 0.1, 1e-5);
+  EXPECT_NEAR(hi.x(), (76 - 39.5) / f * 2 + 0.1, 1e-5);
+  EXPECT_NEAR(lo.y(), (0 - 29.5) / f * 2 - 0.1, 1e-5);
+  EXPECT_NEAR(hi.y(), (56 - 29.5) / f * 2 + 0.1, 1e-5);
+  EXPECT_NEAR(lo.z(), -0.1, 1e-6);
+  EXPECT_NEAR(hi.z(), 2.1, 1e-6);
+}
+
+TEST(SceneBounds, TrimAStrayOutlierAndRejectFramesWithoutDepth) {
+  core::Dataset ds;
+  ds.labels.classes = {"wall"};
+  // 5 frames × 301 points: the 0.1 % quantiles drop the one far pixel (50 m away).
+  test::addWallSensor(ds, "cam", 5, 2.0, nullptr, 50.f);
+  BoundsOptions o;
+  o.margin_m = 0;
+  const auto [lo, hi] = estimateSceneBounds({&ds.sensors[0]}, o);
+  EXPECT_NEAR(hi.z(), 2.0, 1e-6);
+  EXPECT_GT(lo.x(), -1.2);
+  o.outlier_fraction = 0;
+  EXPECT_NEAR(estimateSceneBounds({&ds.sensors[0]}, o).second.z(), 50.0, 1e-4);  // untrimmed
+
+  core::Dataset empty;
+  test::addWallSensor(empty, "cam", 2, /*wall_z_m=*/-1.0);  // the wall is behind the camera
+  EXPECT_THROW(estimateSceneBounds({&empty.sensors[0]}, o), std::invalid_argument);
+}
+
+TEST(ChooseSceneGrid, GivenGridThenBoundsThenGroundTruthThenDatasetBoundsThenEstimate) {
+  core::Dataset ds = test::wallDataset(1);
+  const std::vector<const core::SensorStream*> streams = {&ds.sensors[0]};
+  DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  // Nothing stored with the dataset: estimated from the frames, padded by two bands.
+  SceneGrid g = chooseSceneGrid(ds, streams, o);
+  EXPECT_EQ(g.source, "estimated");
+  EXPECT_NEAR(g.grid.maxCorner().z(), 2.0 + 2 * o.integrator.band_voxels * 0.1, 0.1 + 1e-9);
+
+  ds.bounds_m = std::make_pair(Eigen::Vector3d(-1, -1, 0), Eigen::Vector3d(1, 1, 3));
+  g = chooseSceneGrid(ds, streams, o);
+  EXPECT_EQ(g.source, "dataset");
+  EXPECT_TRUE(g.grid == core::Grid::fromBounds({-1, -1, 0}, {1, 1, 3}, 0.1));
+
+  // A ground truth at this voxel size wins over the stored bounds (training targets align)...
+  ds.ground_truth = core::LabelVolume(core::Grid::fromBounds({-2, -2, 0}, {2, 2, 3}, 0.1));
+  g = chooseSceneGrid(ds, streams, o);
+  EXPECT_EQ(g.source, "ground truth");
+  EXPECT_TRUE(g.grid == ds.ground_truth->grid);
+  // ... but not at another voxel size.
+  o.voxel_size_m = 0.05;
+  EXPECT_EQ(chooseSceneGrid(ds, streams, o).source, "dataset");
+
+  o.bounds_m = std::make_pair(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.5, 0.5, 0.5));
+  g = chooseSceneGrid(ds, streams, o);
+  EXPECT_EQ(g.source, "given");
+  EXPECT_TRUE(g.grid == core::Grid::fromBounds({0, 0, 0}, {0.5, 0.5, 0.5}, 0.05));
+
+  core::Grid exact;
+  exact.dims = {3, 4, 5};
+  exact.voxel_size_m = 0.2;
+  o.grid = exact;
+  g = chooseSceneGrid(ds, streams, o);
+  EXPECT_EQ(g.source, "grid");
+  EXPECT_TRUE(g.grid == exact);
+}
+
+TEST(FuseDataset, NamesUnknownSensorsAndSensorsWithoutFrames) {
+  core::Dataset ds = test::wallDataset(1);
+  test::addWallSensor(ds, "idle", 0);
+  DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  o.sensors = {"lidar"};
+  try {
+    fuseDataset(ds, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("lidar"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cam"), std::string::npos) << e.what();  // the available ones
+  }
+  o.sensors = {"cam", "idle"};
+  try {
+    fuseDataset(ds, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'idle'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no frames"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FuseDataset, SceneVolumesAreTheFusersMeanDataTermsCountsAndFeatures) {
+  const core::Dataset ds = test::wallDataset(3);
+  DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  o.features = true;
+  const DatasetFusion run = fuseDataset(ds, o);
+  ASSERT_EQ(run.sensor_names, std::vector<std::string>{"cam"});
+  EXPECT_EQ(run.bounds_source, "estimated");
+  EXPECT_EQ(run.fuser->framesIntegrated(0), 3);
+  const core::SceneVolumes v = sceneVolumes(*run.fuser, ds.labels);
+  EXPECT_TRUE(v.grid == run.fuser->grid());
+  EXPECT_EQ(v.labels, ds.labels);
+  EXPECT_FALSE(v.ground_truth.has_value());
+  ASSERT_EQ(v.sensors.size(), 1u);
+  EXPECT_EQ(v.sensors[0].name, "cam");
+  EXPECT_EQ(v.sensors[0].data_term, run.fuser->semantic(0).normalisedDataTerm());
+  EXPECT_EQ(v.sensors[0].features, run.fuser->features(0).features());
+  const auto& count = run.fuser->semantic(0).count;
+  ASSERT_EQ(v.sensors[0].count.size(), count.size());
+  for (size_t i = 0; i < count.size(); ++i) ASSERT_EQ(v.sensors[0].count[i], float(count[i]));
+  // Three identical views: every observed voxel was updated by all three.
+  const auto observed = v.observed();
+  EXPECT_GT(std::count(observed.begin(), observed.end(), 1), 100);
+  for (size_t i = 0; i < count.size(); ++i) ASSERT_TRUE(count[i] == 0 || count[i] == 3);
+  EXPECT_NO_THROW(v.validate());
+}
+
+}  // namespace
+}  // namespace semfuse::fusion
