@@ -33,6 +33,10 @@ void runEval(const EvalArgs& a) {
   std::printf("SA %.4f  FA %.4f  SA(observed) %.4f  TP %.4f  dist %.3f vox  mIoU %.4f\n",
               m.semantic_accuracy, m.free_accuracy, m.sa_observed, m.completion_tp_rate,
               m.surface_distance_vox, m.miou);
+  if (e.visible)
+    std::printf("visible: SA %.4f  FA %.4f  TP %.4f  dist %.3f vox  mIoU %.4f\n", e.visible->semantic_accuracy,
+                e.visible->free_accuracy, e.visible->completion_tp_rate, e.visible->surface_distance_vox,
+                e.visible->miou);
   if (e.mesh)
     std::printf("mesh: accuracy %.4f m  completeness %.4f m  F@%.3f %.4f\n", e.mesh->accuracy_m,
                 e.mesh->completeness_m, a.threshold_m, e.mesh->fscore);
@@ -48,7 +52,10 @@ void registerEvalCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Metrics of a reconstruction against ground truth");
   cmd->footer(R"(Metrics (docs/metrics.md): SA, FA, SA over observed voxels (sa_observed), completion
 TP rate, mean surface distance (voxels), per-class IoU and mIoU, mesh accuracy / completeness /
-F-score. Written to --out (default PRED/metrics.json) and printed.
+F-score, against the full ground truth; where the dataset records which voxels a dense perfect
+trajectory sees (generated rooms), also against that visible ground truth, the paper's protocol
+(sa_visible, fa_visible, tp_visible, dist_visible_vox). Written to --out (default
+PRED/metrics.json) and printed.
 
 Examples:
   semfuse eval --pred out/scene0 --gt sim/scene_0000

@@ -24,6 +24,7 @@ struct FuseArgs {
   double voxel_size_m = 0.05;
   double band_voxels = 2.0;
   double max_depth_m = 0;
+  int frame_step = 1;
   std::vector<std::string> sensors;
   std::vector<double> bounds;
   int threads = 0;
@@ -47,6 +48,7 @@ void runFuse(const FuseArgs& a, const std::string& command_line) {
   opt.integrator.band_voxels = a.band_voxels;
   opt.integrator.max_depth_m = a.max_depth_m;
   opt.features = a.features;
+  opt.frame_step = a.frame_step;
   if (!a.bounds.empty())
     opt.bounds_m = std::make_pair(Eigen::Vector3d(a.bounds[0], a.bounds[1], a.bounds[2]),
                                   Eigen::Vector3d(a.bounds[3], a.bounds[4], a.bounds[5]));
@@ -98,6 +100,8 @@ Examples:
                   "Scene box xmin,ymin,zmin,xmax,ymax,zmax in world metres (default: the "
                   "dataset's, else estimated from the frames)")
       ->delimiter(',');
+  cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
   cmd->add_option("--max-depth", args->max_depth_m, "Ignore depth beyond this (metres, 0 = no limit)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)")
@@ -110,6 +114,7 @@ Examples:
     std::string line = "semfuse fuse --dataset " + args->dataset + " --out " + args->out;
     std::ostringstream extra;
     extra << " --voxel-size " << args->voxel_size_m << " --band " << args->band_voxels;
+    if (args->frame_step != 1) extra << " --frame-step " << args->frame_step;
     runFuse(*args, line + extra.str());
   });
 }

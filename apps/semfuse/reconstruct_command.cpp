@@ -24,6 +24,7 @@ struct ReconstructArgs {
   std::string out;
   std::vector<std::string> sensors;
   double voxel_size_m = 0;
+  int frame_step = 1;
   int tile = 0;
   int margin = nn::kDefaultTileMargin;
   int threads = 0;
@@ -40,6 +41,7 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   pipeline::ReconstructRequest request;
   request.sensors = a.sensors;
   request.voxel_size_m = a.voxel_size_m;
+  request.frame_step = a.frame_step;
   request.tile_voxels = a.tile;
   request.margin_voxels = a.margin;
   TerminalProgress progress(!a.quiet);
@@ -75,6 +77,8 @@ Examples:
   cmd->add_option("--out,-o", args->out, "Output directory (must not exist unless --force)")->required();
   cmd->add_option("--sensors", args->sensors, "Sensors to average (standard models only; default: the model's)")->delimiter(',');
   cmd->add_option("--voxel-size", args->voxel_size_m, "Voxel size (default: the model's)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
   cmd->add_option("--format", args->format, "Dataset layout")
       ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet"}))->capture_default_str();
   cmd->add_option("--tile", args->tile, "Tile size in x/y (voxels; 0: automatic from memory)")->check(CLI::NonNegativeNumber)->capture_default_str();

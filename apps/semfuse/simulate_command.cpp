@@ -17,13 +17,17 @@ namespace {
 
 struct SimulateArgs {
   sim::SimulationOptions options;
+  std::vector<double> pitch_deg = {options.min_pitch_deg, options.max_pitch_deg};
   std::string out;
   bool preview = false;
   bool force = false;
   bool quiet = false;
 };
 
-void runSimulate(const SimulateArgs& a) {
+void runSimulate(SimulateArgs a) {
+  if (a.pitch_deg.size() != 2) throw std::invalid_argument("--pitch takes two angles: MIN,MAX (degrees)");
+  a.options.min_pitch_deg = a.pitch_deg[0];
+  a.options.max_pitch_deg = a.pitch_deg[1];
   // Reject bad options before touching --out.
   a.options.validate();
   sim::sensorSpecs(a.options);
@@ -47,12 +51,15 @@ void registerSimulateCommand(CLI::App& app) {
 MODEL[:WIDTHxHEIGHT][@HZ]. The trajectory is sampled at the fastest sensor's rate; --frames
 counts its frames, slower sensors see every n-th pose.
 Output: OUT/scene_NNNN/ (native dataset with ground_truth.npz, scene.ply, preview/ with
---preview), OUT/splits.json, OUT/simulation.json. Deterministic for a seed. See docs/simulator.md.
+--preview), OUT/splits.json, OUT/simulation.json. Deterministic for a seed. ground_truth.npz also
+holds `visible`: the voxels a perfect sensor sees from every pose of the trajectory, the ground
+truth of the paper's protocol (fuse the inputs with --frame-step 10). See docs/simulator.md.
 
 Examples:
   semfuse simulate --scenes 1 --frames 60 --sensors perfect --preview --out sim/one
   semfuse simulate --scenes 20 --seed 7 --sensors kinect,stereo-sgbm@15 --frames 100 --out sim/train
-  semfuse simulate --scenes 5 --sensors kinect:640x480,noisy-kinect:640x480 --out sim/scannet-like)");
+  semfuse simulate --scenes 5 --sensors kinect:640x480,noisy-kinect:640x480 --out sim/scannet-like
+  semfuse simulate --scenes 2 --pitch -20,10 --out sim/level-views)");
   cmd->add_option("--scenes,-n", args->options.scenes, "Number of rooms")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--seed,-s", args->options.seed, "Seed of every random choice")->capture_default_str();
   cmd->add_option("--sensors", args->options.sensors, "Comma-separated sensors (see below)")->delimiter(',')->capture_default_str();
@@ -62,6 +69,8 @@ Examples:
   cmd->add_option("--out,-o", args->out, "Output directory (must not exist unless --force)")->required();
   cmd->add_option("--voxel-size", args->options.voxel_size_m, "Ground-truth voxel size (m)")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--split", args->options.split, "Train,val,test fractions")->delimiter(',')->capture_default_str();
+  cmd->add_option("--pitch", args->pitch_deg, "Pitch range MIN,MAX of the wall views (degrees, + up)")
+      ->delimiter(',')->capture_default_str();
   cmd->add_flag("--preview", args->preview, "Write preview pictures per scene");
   cmd->add_flag("--force", args->force, "Replace --out if it exists");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress output");

@@ -21,6 +21,7 @@ struct TrainArgs {
   std::string out;
   std::string features;
   std::string fusion = "auto";
+  std::string target = "full";
   int threads = 0;
   bool resume = false;
   bool force = false;
@@ -49,6 +50,7 @@ void runTrain(TrainArgs a, const CLI::App& cmd) {
       throw core::IoError(a.out, "exists (use --resume to continue it or --force to start over)");
     if (a.options.data_dir.empty()) throw std::invalid_argument("--data is required");
     if (!a.features.empty()) a.options.features = nn::FeatureSelection::parse(a.features);
+    a.options.visible_target = a.target == "visible";
     a.options.fusion = a.fusion == "auto" ? (a.features.empty() ? nn::SensorFusion::kStandard
                                                                 : nn::SensorFusion::kLearned)
                                           : nn::parseSensorFusion(a.fusion);
@@ -135,6 +137,10 @@ Examples:
   cmd->add_option("--init-from", o.init_from, "Standard model to start the reconstruction network from");
   cmd->add_option("--cache", o.cache_dir, "Cache of fused scenes (default DATA/.cache)");
   cmd->add_option("--band", o.band_voxels, "Fusion band half-width (voxels)")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--frame-step", o.frame_step, "Fuse every k-th frame of each scene (the paper's protocol: 10)")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--target", args->target, "Loss target: full (completion) or visible ground truth")
+      ->check(CLI::IsMember({"full", "visible"}))->capture_default_str();
   cmd->add_option("--threads,-j", args->threads, "Compute threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--resume", args->resume, "Continue the run saved in --out");
   cmd->add_flag("--force", args->force, "Overwrite --out");

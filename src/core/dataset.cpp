@@ -14,4 +14,14 @@ const SensorStream& Dataset::sensor(const std::string& name) const {
                               "' (available: " + names + ")");
 }
 
+std::optional<LabelVolume> Dataset::visibleGroundTruth() const {
+  if (!ground_truth || ground_truth_visible.empty()) return std::nullopt;
+  if (ground_truth_visible.size() != ground_truth->labels.size())
+    throw std::invalid_argument("dataset '" + root + "': the visibility mask does not match the ground truth");
+  LabelVolume visible = *ground_truth;
+  for (size_t v = 0; v < visible.labels.size(); ++v)
+    if (!ground_truth_visible[v]) visible.labels[v] = kUnknownLabel;
+  return visible;
+}
+
 }  // namespace semfuse::core

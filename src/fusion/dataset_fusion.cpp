@@ -33,6 +33,7 @@ SceneGrid chooseSceneGrid(const core::Dataset& dataset,
     bo.min_depth_m = options.integrator.min_depth_m;
     bo.max_depth_m = options.integrator.max_depth_m;
     bo.margin_m = 2 * options.integrator.band_voxels * vs;
+    bo.frame_step = options.frame_step;
     const auto bounds = estimateSceneBounds(streams, bo);
     out.grid = core::Grid::fromBounds(bounds.first, bounds.second, vs);
     out.source = "estimated";
@@ -44,6 +45,7 @@ SceneGrid chooseSceneGrid(const core::Dataset& dataset,
 
 DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptions& options,
                           const ProgressFn& progress) {
+  if (options.frame_step < 1) throw std::invalid_argument("the frame step must be at least 1");
   DatasetFusion out;
   std::vector<const core::SensorStream*> streams;
   if (options.sensors.empty()) {
@@ -70,7 +72,7 @@ DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptio
     const std::string& name = out.sensor_names[s];
     out.fuser->integrateStream(s, *streams[s], [&](size_t done, size_t total) {
       if (progress) progress(name, done, total);
-    });
+    }, static_cast<size_t>(options.frame_step));
     out.integrate_seconds.push_back(clock.seconds());
   }
   return out;

@@ -24,6 +24,9 @@ struct DatasetFusionOptions {
   std::optional<core::Grid> grid;
   IntegratorOptions integrator;
   bool features = false;  ///< also extract the per-voxel sensor features (FeatureExtractor)
+  /// Fuse frames 0, k, 2k, … of every sensor (k ≥ 1): the paper's protocol takes the inputs
+  /// from every 10th view and the ground truth from all (docs/metrics.md).
+  int frame_step = 1;
 };
 
 /// Progress of a long run: `stage` names what is being done ("bounds", sensor name), `done`

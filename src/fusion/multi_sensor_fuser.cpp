@@ -56,17 +56,20 @@ IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const core::Fr
 }
 
 void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorStream& stream,
-                                       const std::function<void(size_t, size_t)>& progress) {
-  // Decode frame i + 1 while frame i is integrated: loading (PNG decoding) costs about as
+                                       const std::function<void(size_t, size_t)>& progress,
+                                       size_t frame_step) {
+  if (frame_step < 1) throw std::invalid_argument("integrateStream: the frame step must be at least 1");
+  const size_t used = (stream.size() + frame_step - 1) / frame_step;
+  // Decode the next frame while this one is integrated: loading (PNG decoding) costs about as
   // much as integrating.
   std::future<core::Frame> next;
-  if (stream.size() > 0) next = std::async(std::launch::async, [&] { return stream.load(0); });
-  for (size_t i = 0; i < stream.size(); ++i) {
+  if (used > 0) next = std::async(std::launch::async, [&] { return stream.load(0); });
+  for (size_t n = 0; n < used; ++n) {
     const core::Frame frame = next.get();
-    if (i + 1 < stream.size())
-      next = std::async(std::launch::async, [&stream, i] { return stream.load(i + 1); });
+    if (n + 1 < used)
+      next = std::async(std::launch::async, [&stream, i = (n + 1) * frame_step] { return stream.load(i); });
     integrate(sensor_index, frame, stream.info().intrinsics, stream.info().stereo_baseline_m);
-    if (progress) progress(i + 1, stream.size());
+    if (progress) progress(n + 1, used);
   }
 }
 

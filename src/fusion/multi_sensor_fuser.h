@@ -35,9 +35,10 @@ class MultiSensorFuser {
   IntegrationStats integrate(size_t sensor_index, const core::Frame& frame,
                              const core::PinholeIntrinsics& intrinsics,
                              double stereo_baseline_m = 0);
-  /// Loads and integrates every frame of `stream`; `progress(done, total)` after each frame.
+  /// Loads and integrates frames 0, k, 2k, … of `stream` (k = frame_step ≥ 1);
+  /// `progress(done, total)` after each frame, total = the frames used.
   void integrateStream(size_t sensor_index, const core::SensorStream& stream,
-                       const std::function<void(size_t, size_t)>& progress = {});
+                       const std::function<void(size_t, size_t)>& progress = {}, size_t frame_step = 1);
 
   size_t numSensors() const { return names_.size(); }
   const std::string& sensorName(size_t s) const { return names_.at(s); }

@@ -15,7 +15,8 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> estimateSceneBounds(
   const int stride = std::max(1, options.pixel_stride);
   for (const core::SensorStream* sensor : sensors) {
     const core::PinholeIntrinsics& K = sensor->info().intrinsics;
-    const int64_t n = static_cast<int64_t>(sensor->size());
+    const int64_t step = std::max(1, options.frame_step);
+    const int64_t n = (static_cast<int64_t>(sensor->size()) + step - 1) / step;
     std::vector<std::vector<Eigen::Vector3f>> per_frame(static_cast<size_t>(n));
     // Decoding dominates: load frames in parallel. An exception (a bad file) is rethrown on
     // the calling thread once the loop has finished.
@@ -23,7 +24,7 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> estimateSceneBounds(
 #pragma omp parallel for schedule(dynamic, 1)
     for (int64_t i = 0; i < n; ++i) {
       try {
-        const core::Frame frame = sensor->load(static_cast<size_t>(i));
+        const core::Frame frame = sensor->load(static_cast<size_t>(i * step));
         std::vector<Eigen::Vector3f>& pts = per_frame[i];
         for (int v = 0; v < frame.depth_m.height(); v += stride)
           for (int u = 0; u < frame.depth_m.width(); u += stride) {

@@ -259,7 +259,9 @@ void readTrajectory(const std::string& path, std::vector<double>* timestamps,
   if (poses->empty()) throw core::IoError(path, "no frames found in " + path);
 }
 
-core::LabelVolume readGroundTruth(const std::string& path, int num_labels) {
+/// The label volume of ground_truth.npz and, in *visible, its optional "visible" mask (uint8, the
+/// labels' shape; left empty when absent).
+core::LabelVolume readGroundTruth(const std::string& path, int num_labels, std::vector<uint8_t>* visible) {
   const std::map<std::string, NpyArray> arrays = readNpz(path);
   auto require = [&](const char* name, const char* dtype, size_t ndim) -> const NpyArray& {
     const auto it = arrays.find(name);
@@ -305,6 +307,11 @@ core::LabelVolume readGroundTruth(const std::string& path, int num_labels) {
                                     ", but the dataset has " + std::to_string(num_labels) +
                                     " labels (0.." + std::to_string(num_labels - 1) +
                                     ", 255 unknown)");
+  }
+  if (const auto it = arrays.find("visible"); it != arrays.end()) {
+    if (it->second.dtype != "<u1" || it->second.shape != labels.shape)
+      throw core::IoError(path, "array \"visible\" must be uint8 with the shape of \"labels\"");
+    *visible = it->second.as<uint8_t>();
   }
   return volume;
 }
@@ -406,7 +413,9 @@ core::Dataset readNativeDataset(const std::string& dir) {
   if (top.has("ground_truth")) {
     const std::string gt = top.string("ground_truth");
     if (!isSafeRelativeFolder(gt)) top.fail("ground_truth", "must be a relative path");
-    dataset.ground_truth = readGroundTruth((root / gt).string(), dataset.labels.numLabels());
+    const std::string gt_path = (root / gt).string();
+    dataset.ground_truth =
+        readGroundTruth(gt_path, dataset.labels.numLabels(), &dataset.ground_truth_visible);
   }
   return dataset;
 }
@@ -630,6 +639,11 @@ void writeNativeDataset(const core::Dataset& dataset, const std::string& dir, do
     const Eigen::Vector3d& o = gt.grid.origin_m;
     npz.add("origin", {3}, std::vector<double>{o.x(), o.y(), o.z()});
     npz.add("voxel_size", {1}, std::vector<double>{gt.grid.voxel_size_m});
+    if (!dataset.ground_truth_visible.empty()) {
+      if (dataset.ground_truth_visible.size() != gt.labels.size())
+        throw std::invalid_argument("writeNativeDataset: the visibility mask does not match the ground truth");
+      npz.add("visible", {n.z(), n.y(), n.x()}, dataset.ground_truth_visible);
+    }
     npz.write(staging.file(kGroundTruthFile));
     doc["ground_truth"] = kGroundTruthFile;
   }

@@ -26,6 +26,7 @@ std::string SceneCacheKey::fileSuffix() const {
   std::ostringstream key;
   key << "v" << kSceneCacheVersion << "-vs" << voxel_size_m << "-b" << band_voxels
       << (features ? "-f" : "");
+  if (frame_step != 1) key << "-k" << frame_step;
   return key.str();
 }
 

@@ -15,7 +15,8 @@ struct SceneCacheKey {
   double voxel_size_m = 0.05;
   double band_voxels = 2.0;
   bool features = false;
-  /// Part of every file name: "v1-vs0.05-b2-f". Bumped (kSceneCacheVersion) when the fusion or
+  int frame_step = 1;
+  /// Part of every file name: "v1-vs0.05-b2-f" ("-k10" appended for a frame step of 10). Bumped (kSceneCacheVersion) when the fusion or
   /// feature definitions change, so that stale caches are recomputed rather than reused.
   std::string fileSuffix() const;
 };

@@ -44,6 +44,11 @@ struct TrainingOptions {
   double learningRateAt(int epoch) const;
   double free_weight = 1.5;    ///< λ_f of L = L_s + λ_f L_f
   double band_voxels = 2.0;
+  /// Fuse every k-th frame of each training scene (the paper's protocol: k = 10).
+  int frame_step = 1;
+  /// Train against the visible ground truth (what a dense perfect trajectory observes, the
+  /// paper's ScanNet protocol) instead of the full one (the loader's concern).
+  bool visible_target = false;
   uint64_t seed = 0;
   int validate_every = 10;     ///< epochs; 0: never
   int checkpoint_every = 10;   ///< epochs; the last epoch always writes one

@@ -43,6 +43,16 @@ Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& ds
   for (const auto& c : m.classes)
     per_class.push_back({{"class", c.name}, {"iou", c.iou}, {"gt_voxels", c.gt_voxels}, {"pred_voxels", c.pred_voxels}});
   j["classes"] = per_class;
+  if (const std::optional<core::LabelVolume> visible_gt = ds.visibleGroundTruth()) {
+    const eval::VolumeMetrics& v = *(e.visible = eval::evaluateVolumes(labels, *visible_gt, ds.labels, &observed));
+    j["gt_visible_occupied"] = v.gt_occupied;
+    j["gt_visible_free"] = v.gt_free;
+    j["sa_visible"] = v.semantic_accuracy;
+    j["fa_visible"] = v.free_accuracy;
+    j["tp_visible"] = v.completion_tp_rate;
+    j["dist_visible_vox"] = v.surface_distance_vox;
+    j["miou_visible"] = v.miou;
+  }
 
   const int free_label = ds.labels.freeLabel();
   const core::TriangleMesh pred_mesh = mesh::labelSurface(eval::occupancy(labels, free_label), 0);

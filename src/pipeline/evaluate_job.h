@@ -20,14 +20,17 @@ struct EvaluationOptions {
 };
 
 struct Evaluation {
-  eval::VolumeMetrics volumes;
+  eval::VolumeMetrics volumes;  ///< against the full ground truth
+  /// Against the visible ground truth (the paper's protocol), when the dataset has its mask.
+  std::optional<eval::VolumeMetrics> visible;
   std::optional<eval::MeshMetrics> mesh;  ///< when both occupancy surfaces are non-empty
   nlohmann::json json;                    ///< everything, as metrics.json holds it
 };
 
 /// Reads result_dir's summary.json and volumes.npz (a `fuse` or `reconstruct` output), brings
 /// its labels and observed voxels onto the ground truth's grid (same voxel size), and measures
-/// the volume metrics and the occupancy-surface mesh metrics. Throws std::invalid_argument when
+/// the volume metrics against the full ground truth and, where the dataset has its visibility
+/// mask, against the visible one (keys *_visible), and the occupancy-surface mesh metrics. Throws std::invalid_argument when
 /// the dataset has no ground truth or other classes, core::IoError naming a malformed file.
 Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& dataset,
                           const EvaluationOptions& options = {});

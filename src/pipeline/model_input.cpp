@@ -26,6 +26,7 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
   options.voxel_size_m = settings.voxel_size_m;
   options.integrator.band_voxels = settings.band_voxels;
   options.features = settings.features;
+  options.frame_step = settings.frame_step;
   options.grid = fusion::chooseSceneGrid(dataset, with_frames, options, progress).grid;
 
   core::SceneVolumes scene;
@@ -33,7 +34,8 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
   scene.labels = dataset.labels;
   if (dataset.ground_truth && dataset.ground_truth->grid == scene.grid) scene.ground_truth = dataset.ground_truth;
   const int K = scene.labels.numLabels();
-  const io::SceneCacheKey key{settings.voxel_size_m, settings.band_voxels, settings.features};
+  const io::SceneCacheKey key{settings.voxel_size_m, settings.band_voxels, settings.features,
+                              settings.frame_step};
 
   // Slots in the caller's order: cached or frameless sensors now, the others after fusing.
   std::vector<std::optional<core::SensorVolumes>> slots(sensors.size());

@@ -17,6 +17,7 @@ struct ModelInputSettings {
   double voxel_size_m = 0.05;
   double band_voxels = 2.0;
   bool features = true;  ///< learned-confidence models need them
+  int frame_step = 1;    ///< fuse every k-th frame (fusion::DatasetFusionOptions::frame_step)
 };
 
 /// Fuses `sensors` of `dataset` on the grid fusion::chooseSceneGrid picks (the ground truth's

@@ -101,6 +101,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   settings.voxel_size_m = request.voxel_size_m > 0 ? request.voxel_size_m : config.voxel_size_m;
   settings.band_voxels = config.band_voxels;
   settings.features = config.fusion == nn::SensorFusion::kLearned;
+  settings.frame_step = request.frame_step;
   const core::Stopwatch fusing;
   const fusion::ProgressFn fuse_progress = [&](const std::string& stage, size_t done, size_t n) {
     if (progress.stage) progress.stage("fuse " + stage, done, n);
@@ -138,6 +139,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
       {{"path", dataset.root}, {"name", dataset.name}, {"format", info.dataset_format}}, dataset.labels, r.grid);
   summary["model"] = {{"path", model_path}, {"config", nn::toJson(config)}, {"parameters", model.numParameters()}};
   summary["sensors"] = config.sensors;
+  summary["frame_step"] = request.frame_step;
   summary["tiles"] = {{"count", r.tiles}, {"tile_voxels", r.tile_voxels}, {"margin_voxels", r.margin_voxels}};
   summary["confidences"] = confidences;
   summary["meshes"] = meshes;

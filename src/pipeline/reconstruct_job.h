@@ -37,6 +37,7 @@ ConfidenceStats confidenceStats(const std::vector<float>& confidence, const std:
 struct ReconstructRequest {
   std::vector<std::string> sensors;  ///< see chooseSensors
   double voxel_size_m = 0;           ///< 0: the model's
+  int frame_step = 1;                ///< fuse every k-th frame
   int tile_voxels = 0;               ///< nn::ReconstructOptions
   int margin_voxels = nn::kDefaultTileMargin;
 };

@@ -2,11 +2,14 @@
 
 #include "core/atomic_file.h"
 #include "core/palette.h"
+#include "core/semantic_volume.h"
 #include "core/timer.h"
+#include "fusion/semantic_tsdf_integrator.h"
 #include "io/image_io.h"
 #include "io/native_dataset.h"
 #include "io/ply.h"
 #include "io/splits.h"
+#include "sim/renderer.h"
 #include "viz/image_views.h"
 
 #include <nlohmann/json.hpp>
@@ -66,6 +69,21 @@ void writePreview(const core::SensorStream& s, int free_label, const std::string
 
 }  // namespace
 
+std::vector<uint8_t> visibleVoxels(const sim::SimulatedScene& s, int width, int height) {
+  const core::Grid& grid = s.dataset.ground_truth.value().grid;
+  const sim::Renderer renderer(*s.scene);
+  const sim::SensorSpec perfect = sim::defaultSensorSpec("perfect", width, height);
+  const fusion::SemanticTsdfIntegrator integrator;
+  core::SemanticVolume seen(grid, s.dataset.labels.numLabels());
+  std::mt19937_64 rng(0);  // the perfect model draws nothing
+  for (const core::RigidTransform& pose : s.trajectory)
+    integrator.integrate(sim::simulateFrame(perfect, renderer, pose, rng, nullptr, s.scene.get()),
+                         perfect.intrinsics, &seen, nullptr);
+  std::vector<uint8_t> visible(seen.count.size());
+  for (size_t v = 0; v < visible.size(); ++v) visible[v] = seen.count[v] > 0;
+  return visible;
+}
+
 SimulateReport simulateToDirectory(const sim::SimulationOptions& options, const std::string& out,
                                    bool preview, const JobProgress& progress) {
   const core::Stopwatch total;
@@ -76,7 +94,8 @@ SimulateReport simulateToDirectory(const sim::SimulationOptions& options, const 
   summary["scenes"] = nlohmann::json::array();
   double render_s = 0;
   for (int si = 0; si < options.scenes; ++si) {
-    const sim::SimulatedScene sim_scene = sim::simulateScene(options, specs, si);
+    sim::SimulatedScene sim_scene = sim::simulateScene(options, specs, si);
+    sim_scene.dataset.ground_truth_visible = visibleVoxels(sim_scene, options.width, options.height);
     const core::Dataset& ds = sim_scene.dataset;
     size_t frames = 0;
     for (const auto& s : ds.sensors) frames += s.size();
@@ -109,6 +128,9 @@ SimulateReport simulateToDirectory(const sim::SimulationOptions& options, const 
   summary["sensors"] = sensors;
   summary["frames"] = options.frames;
   summary["voxel_size_m"] = options.voxel_size_m;
+  summary["pitch_deg"] = {options.min_pitch_deg, options.max_pitch_deg};
+  summary["visible_ground_truth"] = {{"sensor", "perfect"}, {"width", options.width},
+                                     {"height", options.height}, {"poses", "every pose"}};
   // No timings: equal seeds give equal files.
   core::writeTextFile(out + "/simulation.json", summary.dump(2) + "\n");
   return {options.scenes, render_s, total.seconds()};

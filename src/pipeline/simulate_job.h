@@ -9,6 +9,12 @@
 
 namespace semfuse::pipeline {
 
+/// The paper's "visible" ground truth for a generated room: 1 per ground-truth voxel that a
+/// perfect sensor of `width` × `height` pixels observes from any pose of the room's trajectory
+/// (every pose at the fastest sensor's rate), inside the integrator's default band of a
+/// surface or in the free space in front of it — the voxels fusion can know about.
+std::vector<uint8_t> visibleVoxels(const sim::SimulatedScene& scene, int width, int height);
+
 struct SimulateReport {
   int scenes = 0;
   double simulate_and_write_seconds = 0;
@@ -16,7 +22,7 @@ struct SimulateReport {
 };
 
 /// Writes options.scenes rooms into `dir` (existing and empty; the caller stages it):
-/// dir/scene_NNNN/ (native dataset, ground_truth.npz, scene.ply; preview/ pictures with
+/// dir/scene_NNNN/ (native dataset, ground_truth.npz with its visibility mask, scene.ply; preview/ pictures with
 /// `preview`), dir/splits.json and dir/simulation.json (everything but timings, so that equal
 /// seeds give equal files). Progress stage: the scene name, over its frames.
 SimulateReport simulateToDirectory(const sim::SimulationOptions& options, const std::string& dir,

@@ -34,6 +34,7 @@ nn::TrainingSceneLoader trainingSceneLoader(const SceneLoadProgressFn& progress)
     if (splits.train.empty()) throw std::invalid_argument(o.data_dir + "/splits.json: no training scenes");
     ModelInputSettings settings;
     settings.band_voxels = o.band_voxels;
+    settings.frame_step = o.frame_step;
     settings.features = o.fusion == nn::SensorFusion::kLearned;
     const size_t total = splits.train.size() + splits.val.size();
     size_t done = 0;
@@ -44,6 +45,12 @@ nn::TrainingSceneLoader trainingSceneLoader(const SceneLoadProgressFn& progress)
       if (!ds.ground_truth) throw std::invalid_argument(dir + ": scene has no ground truth");
       settings.voxel_size_m = ds.ground_truth->grid.voxel_size_m;
       core::SceneVolumes scene = fuseModelInput(ds, o.sensors, settings, cache + "/" + name);
+      if (o.visible_target) {
+        scene.ground_truth = ds.visibleGroundTruth();
+        if (!scene.ground_truth)
+          throw std::invalid_argument(dir + ": training against the visible ground truth needs its "
+                                            "visibility mask (simulate it anew)");
+      }
       ++done;
       return scene;
     };

@@ -24,6 +24,8 @@ void SimulationOptions::validate() const {
       std::abs(split[0] + split[1] + split[2] - 1) > 1e-6)
     throw std::invalid_argument("--split takes three non-negative fractions summing to 1");
   if (sensors.empty()) throw std::invalid_argument("--sensors: no sensor given");
+  if (!(min_pitch_deg >= -80 && min_pitch_deg <= max_pitch_deg && max_pitch_deg <= 80))
+    throw std::invalid_argument("--pitch: need -80 <= MIN <= MAX <= 80 degrees");
 }
 
 SensorSpec parseSensorSpec(const std::string& text, int width, int height) {
@@ -94,6 +96,8 @@ SimulatedScene simulateScene(const SimulationOptions& options, const std::vector
   TrajectoryOptions topt;
   topt.num_poses = options.frames;
   topt.duration_s = options.frames / max_rate;
+  topt.min_pitch_deg = options.min_pitch_deg;
+  topt.max_pitch_deg = options.max_pitch_deg;
   out.trajectory = generateTrajectory(*scene, *renderer, mixSeed(out.seed ^ 0x7472616A), topt);
   out.scene = scene;
 

@@ -25,6 +25,8 @@ struct SimulationOptions {
   int width = 320, height = 240;  ///< default image size
   double voxel_size_m = 0.05;     ///< of the ground truth
   std::vector<double> split = {0.7, 0.15, 0.15};  ///< train, val, test fractions
+  /// Pitch range of the trajectories' wall views (degrees, TrajectoryOptions).
+  double min_pitch_deg = -35, max_pitch_deg = 35;
 
   /// Throws std::invalid_argument naming the offending option.
   void validate() const;

@@ -26,7 +26,8 @@ constexpr int kSplineSamplesPerSegment = 48;
 // view limits that keep the look-at frame well defined and the images informative.
 constexpr double kMaxSpeedMps = 0.5;
 constexpr double kMinLoopLengthM = 3.0;
-constexpr double kMinPitchRad = -55 * kPi / 180, kMaxPitchRad = 20 * kPi / 180;
+constexpr double kDeg = kPi / 180;
+constexpr double kPitchLimitRad = 80 * kDeg;  // the look-at frame degenerates near the vertical
 constexpr double kMinTargetDistanceM = 0.6;  // horizontal, so that the heading is defined
 constexpr double kMaxTurnRadPer100Poses = 0.35;
 
@@ -197,6 +198,9 @@ void validate(const TrajectoryOptions& o) {
     throw std::invalid_argument(what + "min_clearance_m must be finite and >= 0");
   if (!(std::isfinite(o.duration_s) && o.duration_s > 0))
     throw std::invalid_argument(what + "duration_s must be positive");
+  if (!(std::isfinite(o.min_pitch_deg) && std::isfinite(o.max_pitch_deg) && o.min_pitch_deg <= o.max_pitch_deg &&
+        o.min_pitch_deg >= -80 && o.max_pitch_deg <= 80))
+    throw std::invalid_argument(what + "the pitch range must satisfy -80 <= min <= max <= 80 degrees");
 }
 
 /// A point of the footprint drawn uniformly by area, at a height in [z0, z1].
@@ -235,6 +239,8 @@ std::vector<core::RigidTransform> generateTrajectory(const Scene& scene, const R
   const double max_length = std::max(kMinLoopLengthM, kMaxSpeedMps * options.duration_s);
   const double max_turn =
       kMaxTurnRadPer100Poses * std::max(1.0, 100.0 / static_cast<double>(options.num_poses));
+  const double min_pitch = std::max(-kPitchLimitRad, (options.min_pitch_deg - 20) * kDeg);
+  const double max_pitch = std::min(kPitchLimitRad, (options.max_pitch_deg + 10) * kDeg);
 
   std::vector<Vec3> furniture;  // look-at candidates on furniture
   for (const Solid& s : scene.solids)
@@ -318,7 +324,7 @@ std::vector<core::RigidTransform> generateTrajectory(const Scene& scene, const R
           targets.push_back(*candidates[uniformInt(rng, static_cast<int>(candidates.size()))]);
           continue;
         }
-        const double pitch = uniform(rng, -0.6, 0.0);
+        const double pitch = uniform(rng, options.min_pitch_deg * kDeg, options.max_pitch_deg * kDeg);
         const Vec3 dir(std::cos(heading) * std::cos(pitch), std::sin(heading) * std::cos(pitch),
                        std::sin(pitch));
         float t = 0;
@@ -338,7 +344,7 @@ std::vector<core::RigidTransform> generateTrajectory(const Scene& scene, const R
         }
         // Limit the pitch: the look-at frame degenerates near the vertical, and views straight
         // at the floor or ceiling show little.
-        const double pitch = std::clamp(std::atan2(d.z(), h), kMinPitchRad, kMaxPitchRad);
+        const double pitch = std::clamp(std::atan2(d.z(), h), min_pitch, max_pitch);
         d = Vec3(d.x() / h * std::cos(pitch), d.y() / h * std::cos(pitch), std::sin(pitch));
         const Eigen::Matrix3d R = lookRotation(d);
         if (!poses.empty() && rotationAngle(poses.back().rotation(), R) > max_turn) look_ok = false;

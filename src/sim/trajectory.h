@@ -14,6 +14,10 @@ struct TrajectoryOptions {
   double duration_s = 10;               ///< poses are spread evenly over this time
   double min_height_m = 1.2, max_height_m = 1.8;
   double min_clearance_m = 0.4;         ///< from any geometry (checked by ray casting)
+  /// Pitch range (degrees, + up) of the view directions drawn where the camera looks at walls
+  /// rather than furniture; hand-held scans look up at the ceiling and down at the floor. The
+  /// camera's pitch is kept within [min − 20°, max + 10°] (and ±80°).
+  double min_pitch_deg = -35, max_pitch_deg = 35;
 };
 
 /// A smooth walk through the room's free space at 1.2–1.8 m height (a closed spline through

@@ -135,5 +135,34 @@ TEST(FuseDataset, SceneVolumesAreTheFusersMeanDataTermsCountsAndFeatures) {
   EXPECT_NO_THROW(v.validate());
 }
 
+TEST(FuseDataset, FrameStepFusesEveryKthFrame) {
+  core::Dataset ds;
+  ds.labels.classes = {"wall"};
+  auto loads = std::make_shared<std::atomic<int>>(0);
+  test::addWallSensor(ds, "cam", 10, 2.0, loads);
+  DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  o.bounds_m = std::make_pair(Eigen::Vector3d(-1.5, -1, 0), Eigen::Vector3d(1.5, 1, 2.5));
+  o.frame_step = 4;  // frames 0, 4, 8
+  std::vector<size_t> progress;
+  const DatasetFusion run = fuseDataset(ds, o, [&](const std::string&, size_t done, size_t total) {
+    EXPECT_EQ(total, 3u);
+    progress.push_back(done);
+  });
+  EXPECT_EQ(run.fuser->framesIntegrated(0), 3);
+  EXPECT_EQ(loads->load(), 3);
+  EXPECT_EQ(progress, (std::vector<size_t>{1, 2, 3}));
+  for (uint32_t c : run.fuser->semantic(0).count) ASSERT_TRUE(c == 0 || c == 3);
+  o.frame_step = 0;
+  EXPECT_THROW(fuseDataset(ds, o), std::invalid_argument);
+  // Bounds from the same frames: frame 0's stray pixel is seen with step 1 and 4 alike.
+  BoundsOptions b;
+  b.outlier_fraction = 0;
+  b.frame_step = 4;
+  core::Dataset stray;
+  test::addWallSensor(stray, "cam", 10, 2.0, nullptr, 50.f);
+  EXPECT_NEAR(estimateSceneBounds({&stray.sensors[0]}, b).second.z(), 50.0 + 0.1, 1e-4);
+}
+
 }  // namespace
 }  // namespace semfuse::fusion

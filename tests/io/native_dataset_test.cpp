@@ -159,6 +159,8 @@ TEST(NativeDataset, WriteReadRoundTripsEverything) {
   const auto npz = readNpz((fs::path(dir) / "ground_truth.npz").string());
   EXPECT_EQ(npz.at("labels").shape, (std::vector<int64_t>{2, 3, 4}));
   EXPECT_EQ(npz.at("labels").dtype, "<u1");
+  EXPECT_EQ(npz.count("visible"), 0u);  // no visibility mask given, none written
+  EXPECT_TRUE(out.ground_truth_visible.empty());
   // Sensor names with spaces get a safe folder name.
   const auto doc = nlohmann::json::parse(std::ifstream(fs::path(dir) / "dataset.json"));
   EXPECT_EQ(doc["sensors"][1]["folder"], "stereo_sgbm");
@@ -335,6 +337,35 @@ TEST(NativeDataset, PixelLabelsAndDepthScaleAreRangeChecked) {
   writeText(dir / "dataset.json", j.dump());
   expectThrowContaining<core::IoError>([&] { readNativeDataset(dir.string()); },
                                        {"\"sensors[0].depth_scale\""});
+}
+
+TEST(NativeDataset, VisibilityMaskRoundTripsAndMustMatchTheLabels) {
+  test::TempDir tmp;
+  core::Dataset in = makeDataset();
+  in.ground_truth_visible.assign(in.ground_truth->labels.size(), 0);
+  for (size_t i = 0; i < in.ground_truth_visible.size(); i += 3) in.ground_truth_visible[i] = 1;
+  const std::string dir = (tmp / "vis").string();
+  writeNativeDataset(in, dir);
+  const core::Dataset out = readNativeDataset(dir);
+  EXPECT_EQ(out.ground_truth_visible, in.ground_truth_visible);
+  const auto visible = out.visibleGroundTruth();
+  ASSERT_TRUE(visible.has_value());
+  for (size_t i = 0; i < visible->labels.size(); ++i)
+    ASSERT_EQ(visible->labels[i], i % 3 == 0 ? in.ground_truth->labels[i] : core::kUnknownLabel);
+
+  core::Dataset bad = makeDataset();
+  bad.ground_truth_visible.assign(5, 1);
+  EXPECT_THROW(writeNativeDataset(bad, (tmp / "bad").string()), std::invalid_argument);
+  EXPECT_THROW(bad.visibleGroundTruth(), std::invalid_argument);
+  // A file whose mask has another shape is rejected, naming it.
+  const auto arrays = readNpz(dir + "/ground_truth.npz");
+  NpzWriter npz;
+  npz.add("labels", arrays.at("labels").shape, arrays.at("labels").as<uint8_t>());
+  npz.add("origin", {3}, arrays.at("origin").as<double>());
+  npz.add("voxel_size", {1}, arrays.at("voxel_size").as<double>());
+  npz.add("visible", {2}, std::vector<uint8_t>{1, 0});
+  npz.write(dir + "/ground_truth.npz");
+  expectThrowContaining<core::IoError>([&] { readNativeDataset(dir); }, {"ground_truth.npz", "\"visible\""});
 }
 
 TEST(NativeDataset, GroundTruthWithOutOfRangeLabelsIsRejected) {

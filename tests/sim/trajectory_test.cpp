@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "common/synthetic.h"
 #include "sim/renderer.h"
@@ -171,6 +173,38 @@ TEST(Trajectory, OptionsAreHonoured) {
   options.duration_s = 20;
   expectValidTrajectory(scene, renderer, generateTrajectory(scene, renderer, 5, options), options,
                         {0.06, 0.2});
+}
+
+TEST(Trajectory, PitchRangeTiltsTheViewsWithinItsLimits) {
+  // Generated rooms: looking up (20…35°) sees the ceiling far more than looking down (−35…−20°).
+  auto meanPitch = [](const std::vector<core::RigidTransform>& poses, double* lo, double* hi) {
+    double sum = 0;
+    *lo = 90, *hi = -90;
+    for (const auto& T : poses) {
+      const double p = std::asin(std::clamp(T.rotation().col(2).z(), -1.0, 1.0)) * 180 / M_PI;  // forward = z
+      sum += p, *lo = std::min(*lo, p), *hi = std::max(*hi, p);
+    }
+    return sum / poses.size();
+  };
+  double up_mean = 0, down_mean = 0;
+  for (uint64_t seed : {1, 2, 3}) {
+    const Scene scene = generateRoom(seed);
+    const Renderer renderer(scene);
+    TrajectoryOptions up, down;
+    up.min_pitch_deg = 20, up.max_pitch_deg = 35;
+    down.min_pitch_deg = -35, down.max_pitch_deg = -20;
+    double lo = 0, hi = 0;
+    up_mean += meanPitch(generateTrajectory(scene, renderer, seed, up), &lo, &hi) / 3;
+    EXPECT_LE(hi, 45 + 1e-6);  // max + 10°
+    down_mean += meanPitch(generateTrajectory(scene, renderer, seed, down), &lo, &hi) / 3;
+    EXPECT_GE(lo, -55 - 1e-6);  // min − 20°
+  }
+  std::printf("mean pitch: looking up %.1f deg, looking down %.1f deg\n", up_mean, down_mean);
+  EXPECT_GT(up_mean, down_mean + 15);
+  TrajectoryOptions bad;
+  bad.min_pitch_deg = 10, bad.max_pitch_deg = -10;
+  const Scene scene = handBuiltRoom();
+  EXPECT_THROW(generateTrajectory(scene, Renderer(scene), 1, bad), std::invalid_argument);
 }
 
 TEST(Trajectory, ImpossibleRequestsThrow) {
