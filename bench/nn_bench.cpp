@@ -254,7 +254,7 @@ int trainStep(int repeats, int conv_reps) {
   double warm_up = 0;
   for (int r = 0; r <= repeats; ++r) {
     const auto t0 = Clock::now();
-    const nn::StepLosses l = nn::internal::trainingStep(*net, optimizer, batch, 1.0);
+    const nn::StepLosses l = nn::internal::trainingStep(*net, optimizer, {batch}, 1.0);
     const double t = seconds(t0, Clock::now());
     std::printf("  step %d%s: %.3f s (loss %.4f)\n", r, r == 0 ? " (warm-up)" : "", t, l.loss);
     if (r == 0) warm_up = t; else times.push_back(t);

@@ -2,6 +2,7 @@
 // per-sensor confidences on generated scenes (docs/model.md).
 #include "commands.h"
 #include "progress.h"
+#include "training_options.h"
 
 #include "core/error.h"
 #include "nn/trainer.h"
@@ -19,9 +20,7 @@ namespace {
 struct TrainArgs {
   nn::TrainingOptions options;
   std::string out;
-  std::string features;
-  std::string fusion = "auto";
-  std::string target = "full";
+  TrainingChoices choices;
   int threads = 0;
   bool resume = false;
   bool force = false;
@@ -49,11 +48,7 @@ void runTrain(TrainArgs a, const CLI::App& cmd) {
     if (std::filesystem::exists(a.out) && !a.force)
       throw core::IoError(a.out, "exists (use --resume to continue it or --force to start over)");
     if (a.options.data_dir.empty()) throw std::invalid_argument("--data is required");
-    if (!a.features.empty()) a.options.features = nn::FeatureSelection::parse(a.features);
-    a.options.visible_target = a.target == "visible";
-    a.options.fusion = a.fusion == "auto" ? (a.features.empty() ? nn::SensorFusion::kStandard
-                                                                : nn::SensorFusion::kLearned)
-                                          : nn::parseSensorFusion(a.fusion);
+    a.choices.applyTo(a.options);
     trainer = std::make_unique<nn::Trainer>(a.options, load);
   }
   const nn::TrainingOptions& o = trainer->options();
@@ -104,43 +99,20 @@ uses standard fusion (uniform mean of the sensors' data terms, Cherabier et al.)
 statistics, n = stereo NCC, count = log(1 + n_s)). One epoch = --crops-per-scene random crops
 from every training scene (rotated by k*90 deg about z, flipped in x/y). Checkpoints (MODEL,
 written atomically) hold everything inference needs plus the optimiser state; the log goes to
-MODEL.log.csv and MODEL.log.json. --resume continues a stopped run and ends where an
-uninterrupted run would. See docs/model.md.
+MODEL.log.csv and MODEL.log.json; each validation that beats the best so far writes
+MODEL.best.pt (with --ema, the averaged weights). --resume continues a stopped run and ends where
+an uninterrupted run would. See docs/model.md.
 
 Examples:
   semfuse simulate --scenes 12 --sensors kinect,stereo-sgbm --out sim
   semfuse train --data sim --sensors kinect --out kinect.pt --epochs 200 --lr 1e-3
   semfuse train --data sim --out kinect.pt --epochs 300 --lr 3e-3 --lr-decay-every 200
   semfuse train --data sim --sensors kinect,stereo-sgbm --features d,g,n --init-from kinect.pt --out ks.pt
+  semfuse train --data sim --out k.pt --epochs 60 --accumulate 4 --warmup-steps 50 --schedule cosine
+  semfuse train --data sim --frame-step 10 --target visible --sensors kinect,noisy-kinect --features d,g --out kn.pt
   semfuse train --resume --out ks.pt --epochs 400)");
-  auto& o = args->options;
-  o.sensors = {"kinect"};
-  cmd->add_option("--data,-d", o.data_dir, "Generated scenes (semfuse simulate output)");
+  addTrainingOptions(*cmd, args->options, args->choices);
   cmd->add_option("--out,-o", args->out, "Model checkpoint to write (e.g. model.pt)")->required();
-  cmd->add_option("--sensors", o.sensors, "Sensors, comma-separated")->delimiter(',')->capture_default_str();
-  cmd->add_option("--features", args->features, "Confidence features: d,g,n[,count] (learned fusion)");
-  cmd->add_option("--fusion", args->fusion, "standard | learned | auto (learned iff --features)")
-      ->check(CLI::IsMember({"auto", "standard", "learned"}))->capture_default_str();
-  cmd->add_option("--epochs,-e", o.epochs, "Epochs")->check(CLI::Range(1, 10000000))->capture_default_str();
-  cmd->add_option("--batch,-b", o.batch, "Crops per step")->check(CLI::Range(1, 1024))->capture_default_str();
-  cmd->add_option("--crop", o.crop, "Crop edge (voxels)")->check(CLI::Range(4, 512))->capture_default_str();
-  cmd->add_option("--crops-per-scene", o.crops_per_scene, "Crops per scene and epoch")->check(CLI::Range(1, 10000))->capture_default_str();
-  cmd->add_option("--levels", o.levels, "Multigrid levels L")->check(CLI::Range(1, 6))->capture_default_str();
-  cmd->add_option("--iterations", o.iterations, "Unrolled iterations N")->check(CLI::Range(0, 10000))->capture_default_str();
-  cmd->add_option("--lr", o.learning_rate, "Adam learning rate")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--lr-decay-every", o.lr_decay_every, "Epochs between learning-rate decays (0: constant)")->check(CLI::NonNegativeNumber)->capture_default_str();
-  cmd->add_option("--lr-decay", o.lr_decay, "Factor of each learning-rate decay")->check(CLI::Range(1e-6, 1.0))->capture_default_str();
-  cmd->add_option("--free-weight", o.free_weight, "Weight of the free-space loss")->check(CLI::NonNegativeNumber)->capture_default_str();
-  cmd->add_option("--seed,-s", o.seed, "Seed of initialisation and crops")->capture_default_str();
-  cmd->add_option("--validate-every", o.validate_every, "Epochs between validations (0: never)")->capture_default_str();
-  cmd->add_option("--checkpoint-every", o.checkpoint_every, "Epochs between checkpoints")->capture_default_str();
-  cmd->add_option("--init-from", o.init_from, "Standard model to start the reconstruction network from");
-  cmd->add_option("--cache", o.cache_dir, "Cache of fused scenes (default DATA/.cache)");
-  cmd->add_option("--band", o.band_voxels, "Fusion band half-width (voxels)")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--frame-step", o.frame_step, "Fuse every k-th frame of each scene (the paper's protocol: 10)")
-      ->check(CLI::Range(1, 1000000))->capture_default_str();
-  cmd->add_option("--target", args->target, "Loss target: full (completion) or visible ground truth")
-      ->check(CLI::IsMember({"full", "visible"}))->capture_default_str();
   cmd->add_option("--threads,-j", args->threads, "Compute threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--resume", args->resume, "Continue the run saved in --out");
   cmd->add_flag("--force", args->force, "Overwrite --out");

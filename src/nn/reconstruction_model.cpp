@@ -75,7 +75,8 @@ std::vector<SensorTensors> sliceSensors(const std::vector<SensorTensors>& sensor
 }
 
 void writeCheckpoint(const std::string& path, SemanticFusionNetImpl& net,
-                     const nlohmann::json& training, torch::optim::Optimizer* optimizer) {
+                     const nlohmann::json& training, torch::optim::Optimizer* optimizer,
+                     const std::vector<torch::Tensor>* ema) {
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent))
     throw core::IoError(path, "directory " + parent.string() + " does not exist");
@@ -93,12 +94,31 @@ void writeCheckpoint(const std::string& path, SemanticFusionNetImpl& net,
       optimizer->save(opt);
       archive.write("optimizer", opt);
     }
+    if (ema && !ema->empty()) {
+      torch::serialize::OutputArchive average;
+      for (size_t i = 0; i < ema->size(); ++i) average.write(std::to_string(i), (*ema)[i]);
+      archive.write("ema", average);
+    }
     try {
       archive.save_to(tmp);
     } catch (const c10::Error& e) {
       throw core::IoError(path, std::string("cannot write checkpoint: ") + e.what_without_backtrace());
     }
   });
+}
+
+std::vector<torch::Tensor> readEma(const std::string& path, size_t count) {
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    torch::serialize::InputArchive average;
+    if (!archive.try_read("ema", average)) return {};
+    std::vector<torch::Tensor> ema(count);
+    for (size_t i = 0; i < count; ++i) average.read(std::to_string(i), ema[i]);
+    return ema;
+  } catch (const c10::Error& e) {
+    throw core::ModelError(path + ": cannot read the weights' moving average: " + e.what_without_backtrace());
+  }
 }
 
 void readOptimizerState(const std::string& path, torch::optim::Optimizer& optimizer) {

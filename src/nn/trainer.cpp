@@ -25,7 +25,21 @@ struct SceneTensors {
   std::string name;
   std::vector<SensorTensors> sensors;  // [1, C, nz, ny, nx]
   torch::Tensor ground_truth;          // [1, nz, ny, nx] int64
+  std::vector<int64_t> anchors;        // linear indices of its surface voxels (crop centres)
 };
+
+/// Ground-truth surface voxels (occupied with a free voxel among their 26 neighbours) of a
+/// [1, D, H, W] label tensor as linear indices; the occupied voxels if there is no surface.
+std::vector<int64_t> surfaceAnchors(const torch::Tensor& gt, int64_t free_label) {
+  torch::NoGradGuard no_grad;
+  const torch::Tensor occupied = (gt >= 0) & (gt != free_label);
+  const torch::Tensor free = (gt == free_label).to(torch::kFloat32).unsqueeze(0);
+  const torch::Tensor near_free = torch::max_pool3d(free, 3, 1, 1).squeeze(0) > 0;
+  torch::Tensor pick = occupied & near_free;
+  if (!pick.any().item<bool>()) pick = occupied;
+  const torch::Tensor idx = torch::nonzero(pick.flatten()).flatten().contiguous();
+  return std::vector<int64_t>(idx.data_ptr<int64_t>(), idx.data_ptr<int64_t>() + idx.numel());
+}
 
 torch::Tensor groundTruthTensor(const core::LabelVolume& gt) {
   const auto& g = gt.grid;
@@ -60,6 +74,51 @@ double TrainingOptions::learningRateAt(int epoch) const {
   return learning_rate * std::pow(lr_decay, (std::max(epoch, 1) - 1) / lr_decay_every);
 }
 
+double TrainingOptions::learningRate(int epoch, int64_t step, int64_t total_steps) const {
+  if (warmup_steps > 0 && step < warmup_steps)
+    return learning_rate * static_cast<double>(step + 1) / warmup_steps;
+  if (schedule == Schedule::kStep) return learningRateAt(epoch);
+  const double span = static_cast<double>(std::max<int64_t>(1, total_steps - warmup_steps));
+  const double t = std::clamp(static_cast<double>(step - warmup_steps) / span, 0.0, 1.0);
+  return min_learning_rate + 0.5 * (learning_rate - min_learning_rate) * (1 + std::cos(M_PI * t));
+}
+
+namespace {
+
+template <typename E>
+E parseEnum(const std::string& s, std::initializer_list<std::pair<const char*, E>> names, const char* what) {
+  std::string known;
+  for (const auto& [name, value] : names) {
+    if (s == name) return value;
+    known += (known.empty() ? "" : ", ") + std::string(name);
+  }
+  throw std::invalid_argument(std::string(what) + ": unknown value '" + s + "' (expected " + known + ")");
+}
+
+template <typename E>
+std::string enumName(E v, std::initializer_list<std::pair<const char*, E>> names) {
+  for (const auto& [name, value] : names)
+    if (v == value) return name;
+  return "?";
+}
+
+using O = TrainingOptions;
+const std::initializer_list<std::pair<const char*, O::CropSampling>> kCropSamplings = {
+    {"uniform", O::CropSampling::kUniform}, {"surface", O::CropSampling::kSurface}};
+const std::initializer_list<std::pair<const char*, O::ClassWeighting>> kClassWeightings = {
+    {"none", O::ClassWeighting::kNone}, {"inverse-sqrt", O::ClassWeighting::kInverseSqrtFrequency}};
+const std::initializer_list<std::pair<const char*, O::Schedule>> kSchedules = {
+    {"step", O::Schedule::kStep}, {"cosine", O::Schedule::kCosine}};
+
+}  // namespace
+
+std::string toString(O::CropSampling v) { return enumName(v, kCropSamplings); }
+std::string toString(O::ClassWeighting v) { return enumName(v, kClassWeightings); }
+std::string toString(O::Schedule v) { return enumName(v, kSchedules); }
+O::CropSampling parseCropSampling(const std::string& s) { return parseEnum(s, kCropSamplings, "crop sampling"); }
+O::ClassWeighting parseClassWeighting(const std::string& s) { return parseEnum(s, kClassWeightings, "class weighting"); }
+O::Schedule parseSchedule(const std::string& s) { return parseEnum(s, kSchedules, "schedule"); }
+
 nlohmann::json toJson(const TrainingOptions& o) {
   return {{"data_dir", o.data_dir},       {"cache_dir", o.cache_dir},
           {"sensors", o.sensors},         {"fusion", toString(o.fusion)},
@@ -72,7 +131,10 @@ nlohmann::json toJson(const TrainingOptions& o) {
           {"band_voxels", o.band_voxels}, {"seed", o.seed},
           {"frame_step", o.frame_step}, {"target", o.visible_target ? "visible" : "full"},
           {"validate_every", o.validate_every}, {"checkpoint_every", o.checkpoint_every},
-          {"init_from", o.init_from}};
+          {"init_from", o.init_from},     {"accumulate", o.accumulate},
+          {"crop_sampling", toString(o.crop_sampling)}, {"class_weighting", toString(o.class_weighting)},
+          {"warmup_steps", o.warmup_steps}, {"schedule", toString(o.schedule)},
+          {"min_learning_rate", o.min_learning_rate}, {"ema_decay", o.ema_decay}};
 }
 
 TrainingOptions trainingOptionsFromJson(const nlohmann::json& j) {
@@ -102,6 +164,14 @@ TrainingOptions trainingOptionsFromJson(const nlohmann::json& j) {
     o.validate_every = j.at("validate_every").get<int>();
     o.checkpoint_every = j.at("checkpoint_every").get<int>();
     o.init_from = j.at("init_from").get<std::string>();
+    // Absent from checkpoints written before these existed: the behaviour they trained with.
+    o.accumulate = j.value("accumulate", 1);
+    o.crop_sampling = parseCropSampling(j.value("crop_sampling", std::string("uniform")));
+    o.class_weighting = parseClassWeighting(j.value("class_weighting", std::string("none")));
+    o.warmup_steps = j.value("warmup_steps", 0);
+    o.schedule = parseSchedule(j.value("schedule", std::string("step")));
+    o.min_learning_rate = j.value("min_learning_rate", 0.0);
+    o.ema_decay = j.value("ema_decay", 0.0);
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(std::string("training options: ") + e.what());
   }
@@ -117,6 +187,10 @@ struct Trainer::Impl {
   size_t num_val = 0;
   std::vector<EpochRecord> log;
   int epochs_done = 0;
+  torch::Tensor class_weights;      // [K] (ClassWeighting::kInverseSqrtFrequency), else undefined
+  std::vector<torch::Tensor> ema;   // averaged weights, one per parameter (ema_decay > 0)
+  std::optional<double> best_val_sa;
+  int best_epoch = 0;
 
   internal::SemanticFusionNetImpl& net() { return *model->impl().net; }
   const internal::SemanticFusionNetImpl& net() const { return *model->impl().net; }
@@ -162,8 +236,10 @@ struct Trainer::Impl {
       t.sensors = internal::sceneTensors(net(), train_volumes[i]);
       t.ground_truth = groundTruthTensor(*train_volumes[i].ground_truth);
       padToAtLeast(t, crop);
+      t.anchors = surfaceAnchors(t.ground_truth, config.labels.freeLabel());
       train.push_back(std::move(t));
     }
+    if (o.class_weighting == TrainingOptions::ClassWeighting::kInverseSqrtFrequency) computeClassWeights();
   }
 
   /// Per-sensor mean and std of the confidence inputs over the observed training voxels.
@@ -193,8 +269,57 @@ struct Trainer::Impl {
   }
 
   void makeOptimizer() {
+    if (options.accumulate < 1) throw std::invalid_argument("training: accumulate must be at least 1");
+    if (!(options.ema_decay >= 0 && options.ema_decay < 1))
+      throw std::invalid_argument("training: the EMA decay must be in [0, 1)");
     optimizer = std::make_unique<torch::optim::Adam>(
         net().parameters(), torch::optim::AdamOptions(options.learning_rate));
+    if (options.ema_decay > 0 && ema.empty())
+      for (const auto& p : net().parameters()) ema.push_back(p.detach().clone());
+  }
+
+  /// w_l ∝ f_l^−½ over the occupied training voxels, frequency-weighted mean 1; free weight 1
+  /// (unused by L_s); classes absent from the training scenes weigh 0.
+  void computeClassWeights() {
+    const int64_t K = net().config().labels.numLabels();
+    torch::Tensor counts = torch::zeros({K}, torch::kFloat64);
+    for (const auto& scene : train) {
+      const torch::Tensor g = scene.ground_truth.flatten();
+      counts += torch::bincount(g.masked_select(g >= 0), {}, K).to(torch::kFloat64);
+    }
+    torch::Tensor f = counts.slice(0, 0, K - 1);
+    f = f / f.sum().clamp_min(1);
+    torch::Tensor w = torch::where(f > 0, f.rsqrt(), torch::zeros_like(f));
+    w = w / (f * w).sum().clamp_min(1e-12);
+    class_weights = torch::cat({w, torch::ones({1}, torch::kFloat64)}).to(torch::kFloat32);
+  }
+
+  /// After an optimiser step: ema ← d·ema + (1 − d)·weights.
+  void updateEma() {
+    if (ema.empty()) return;
+    torch::NoGradGuard no_grad;
+    const auto params = net().parameters();
+    for (size_t i = 0; i < params.size(); ++i)
+      ema[i].mul_(options.ema_decay).add_(params[i].detach(), 1 - options.ema_decay);
+  }
+
+  /// Runs `f` with the averaged weights in place of the trained ones (when there are any).
+  template <typename F>
+  auto withEmaWeights(F&& f) {
+    if (ema.empty()) return f();
+    torch::NoGradGuard no_grad;
+    auto params = net().parameters();
+    std::vector<torch::Tensor> trained;
+    for (size_t i = 0; i < params.size(); ++i) trained.push_back(params[i].detach().clone()), params[i].copy_(ema[i]);
+    struct Restore {
+      std::vector<torch::Tensor>& params;
+      std::vector<torch::Tensor>& trained;
+      ~Restore() {
+        torch::NoGradGuard guard;
+        for (size_t i = 0; i < params.size(); ++i) params[i].copy_(trained[i]);
+      }
+    } restore{params, trained};
+    return f();
   }
 
   int64_t cropSize() const {
@@ -202,19 +327,33 @@ struct Trainer::Impl {
     return (options.crop + m - 1) / m * m;
   }
 
+  /// Optimiser steps per epoch; each takes batch × accumulate crops.
   int stepsPerEpoch() const {
     const size_t crops = train.size() * static_cast<size_t>(options.crops_per_scene);
-    return static_cast<int>((crops + static_cast<size_t>(options.batch) - 1) / static_cast<size_t>(options.batch));
+    const size_t per_step = static_cast<size_t>(options.batch) * static_cast<size_t>(options.accumulate);
+    return static_cast<int>((crops + per_step - 1) / per_step);
   }
 
   /// A random crop of one scene with a random rotation k·90° about z and flips along x and y,
-  /// the same for every input and the ground truth. Retries crops that are mostly unknown.
+  /// the same for every input and the ground truth. Surface sampling: the crop holds a surface
+  /// voxel drawn uniformly, at a uniform position in the crop (clamped to the scene). Uniform
+  /// sampling: anywhere, retrying crops that are mostly unknown.
   void sampleCrop(const SceneTensors& scene, std::mt19937_64& rng, std::vector<std::vector<torch::Tensor>>& parts,
                   std::vector<torch::Tensor>& gts) {
     const int64_t c = cropSize();
     const auto& gt = scene.ground_truth;
     std::array<int64_t, 3> b{};
-    for (int attempt = 0; attempt < 20; ++attempt) {
+    const bool surface = options.crop_sampling == TrainingOptions::CropSampling::kSurface && !scene.anchors.empty();
+    if (surface) {
+      int64_t v = scene.anchors[rng() % scene.anchors.size()];
+      std::array<int64_t, 3> at{};  // z, y, x of the anchor
+      for (int d = 2; d >= 0; --d) at[d] = v % gt.size(d + 1), v /= gt.size(d + 1);
+      for (int d = 0; d < 3; ++d) {
+        const int64_t lo = std::max<int64_t>(0, at[d] - (c - 1)), hi = std::min<int64_t>(gt.size(d + 1) - c, at[d]);
+        b[d] = hi > lo ? lo + static_cast<int64_t>(rng() % static_cast<uint64_t>(hi - lo + 1)) : std::max<int64_t>(0, lo);
+      }
+    }
+    for (int attempt = 0; attempt < 20 && !surface; ++attempt) {
       for (int d = 0; d < 3; ++d) {
         const int64_t range = gt.size(d + 1) - c;
         b[d] = range > 0 ? static_cast<int64_t>(rng() % static_cast<uint64_t>(range + 1)) : 0;
@@ -253,28 +392,36 @@ struct Trainer::Impl {
       for (size_t i = 0; i < train.size(); ++i) order.push_back(i);
     std::shuffle(order.begin(), order.end(), rng);
     const size_t B = static_cast<size_t>(options.batch);
-    while (order.size() % B) order.push_back(static_cast<size_t>(rng() % train.size()));
+    const size_t per_step = B * static_cast<size_t>(options.accumulate);
+    while (order.size() % per_step) order.push_back(static_cast<size_t>(rng() % train.size()));
 
     EpochRecord rec;
     rec.epoch = epoch;
-    for (auto& group : optimizer->param_groups())
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(options.learningRateAt(epoch));
     const int64_t steps_total = static_cast<int64_t>(stepsPerEpoch()) * options.epochs;
-    for (size_t first = 0; first < order.size(); first += B) {
+    for (size_t first = 0; first < order.size(); first += per_step) {
+      const int64_t step = static_cast<int64_t>(epochs_done) * stepsPerEpoch() + rec.steps;
+      rec.learning_rate = options.learningRate(epoch, step, steps_total);
+      for (auto& group : optimizer->param_groups())
+        static_cast<torch::optim::AdamOptions&>(group.options()).lr(rec.learning_rate);
       const size_t S = options.sensors.size();
-      std::vector<std::vector<torch::Tensor>> parts(S * 3);
-      std::vector<torch::Tensor> gts;
-      for (size_t i = first; i < first + B; ++i) sampleCrop(train[order[i]], rng, parts, gts);
-      internal::TrainingBatch batch;
-      for (size_t s = 0; s < S; ++s) {
-        SensorTensors t;
-        t.data_term = torch::cat(parts[s * 3], 0);
-        t.count = torch::cat(parts[s * 3 + 1], 0);
-        if (!parts[s * 3 + 2].empty()) t.features = torch::cat(parts[s * 3 + 2], 0);
-        batch.sensors.push_back(std::move(t));
+      std::vector<internal::TrainingBatch> batches;
+      for (size_t start = first; start < first + per_step; start += B) {
+        std::vector<std::vector<torch::Tensor>> parts(S * 3);
+        std::vector<torch::Tensor> gts;
+        for (size_t i = start; i < start + B; ++i) sampleCrop(train[order[i]], rng, parts, gts);
+        internal::TrainingBatch batch;
+        for (size_t s = 0; s < S; ++s) {
+          SensorTensors t;
+          t.data_term = torch::cat(parts[s * 3], 0);
+          t.count = torch::cat(parts[s * 3 + 1], 0);
+          if (!parts[s * 3 + 2].empty()) t.features = torch::cat(parts[s * 3 + 2], 0);
+          batch.sensors.push_back(std::move(t));
+        }
+        batch.ground_truth = torch::cat(gts, 0);
+        batches.push_back(std::move(batch));
       }
-      batch.ground_truth = torch::cat(gts, 0);
-      const StepLosses l = internal::trainingStep(net(), *optimizer, batch, options.free_weight);
+      const StepLosses l = internal::trainingStep(net(), *optimizer, batches, options.free_weight, class_weights);
+      updateEma();
       rec.mean.loss += l.loss;
       rec.mean.semantic += l.semantic;
       rec.mean.free += l.free;
@@ -303,23 +450,26 @@ struct Trainer::Impl {
     for (const auto& r : log) {
       nlohmann::json e = {{"epoch", r.epoch}, {"steps", r.steps}, {"loss", r.mean.loss},
                           {"loss_semantic", r.mean.semantic}, {"loss_free", r.mean.free},
-                          {"seconds", r.seconds}};
+                          {"seconds", r.seconds}, {"lr", r.learning_rate}};
       if (r.val_sa) e["val_sa"] = *r.val_sa, e["val_fa"] = *r.val_fa, e["val_tp"] = *r.val_tp;
       entries.push_back(e);
     }
-    return {{"options", toJson(options)}, {"epochs_done", epochs_done}, {"seed", options.seed},
-            {"train_scenes", train.size()}, {"val_scenes", num_val}, {"log", entries}};
+    nlohmann::json record = {{"options", toJson(options)}, {"epochs_done", epochs_done},
+                              {"seed", options.seed},      {"train_scenes", train.size()},
+                              {"val_scenes", num_val},     {"log", entries}};
+    if (best_val_sa) record["best"] = {{"val_sa", *best_val_sa}, {"epoch", best_epoch}};
+    return record;
   }
 
   void writeLogs(const std::string& checkpoint) const {
     std::ostringstream csv;
-    csv << "epoch,steps,loss,loss_semantic,loss_free,seconds,val_sa,val_fa,val_tp\n";
+    csv << "epoch,steps,loss,loss_semantic,loss_free,seconds,val_sa,val_fa,val_tp,lr\n";
     for (const auto& r : log) {
       csv << r.epoch << ',' << r.steps << ',' << r.mean.loss << ',' << r.mean.semantic << ','
           << r.mean.free << ',' << r.seconds << ',';
       if (r.val_sa) csv << *r.val_sa << ',' << *r.val_fa << ',' << *r.val_tp;
       else csv << ",,";
-      csv << '\n';
+      csv << ',' << r.learning_rate << '\n';
     }
     core::writeTextFile(checkpoint + ".log.csv", csv.str());
     core::writeTextFile(checkpoint + ".log.json", trainingRecord().dump(2) + "\n");
@@ -354,9 +504,14 @@ Trainer Trainer::resume(const std::string& checkpoint, int epochs, const Trainin
       r.steps = e.at("steps").get<int>();
       r.mean = {e.at("loss").get<double>(), e.at("loss_semantic").get<double>(), e.at("loss_free").get<double>()};
       r.seconds = e.at("seconds").get<double>();
+      r.learning_rate = e.value("lr", 0.0);
       if (e.contains("val_sa"))
         r.val_sa = e["val_sa"].get<double>(), r.val_fa = e["val_fa"].get<double>(), r.val_tp = e["val_tp"].get<double>();
       impl->log.push_back(r);
+    }
+    if (rec.contains("best")) {
+      impl->best_val_sa = rec["best"].at("val_sa").get<double>();
+      impl->best_epoch = rec["best"].at("epoch").get<int>();
     }
   } catch (const std::exception& e) {
     throw core::ModelError(checkpoint + ": corrupt training record (" + e.what() + ")");
@@ -366,6 +521,10 @@ Trainer Trainer::resume(const std::string& checkpoint, int epochs, const Trainin
   impl->load(load);  // reuses the loaded model; standardisation comes from the checkpoint
   impl->makeOptimizer();
   internal::readOptimizerState(checkpoint, *impl->optimizer);
+  if (impl->options.ema_decay > 0) {
+    std::vector<torch::Tensor> ema = internal::readEma(checkpoint, impl->ema.size());
+    if (!ema.empty()) impl->ema = std::move(ema);
+  }
   return Trainer(std::move(impl));
 }
 
@@ -383,8 +542,17 @@ void Trainer::run(const std::string& checkpoint_path, const ProgressFn& progress
         p.stage = "validate";
         progress(p);
       }
-      const ValidationScores v = m.validator(*m.model);
+      const ValidationScores v = m.withEmaWeights([&] { return m.validator(*m.model); });
       rec.val_sa = v[0], rec.val_fa = v[1], rec.val_tp = v[2];
+      if (!m.best_val_sa || v[0] > *m.best_val_sa) {
+        m.best_val_sa = v[0];
+        m.best_epoch = rec.epoch;
+        m.log.push_back(rec);  // the best model's record ends with its own epoch
+        m.withEmaWeights([&] {
+          internal::writeCheckpoint(checkpoint_path + ".best.pt", m.net(), m.trainingRecord(), nullptr);
+        });
+        m.log.pop_back();
+      }
     }
     m.log.push_back(rec);
     if (last || (m.options.checkpoint_every > 0 && m.epochs_done % m.options.checkpoint_every == 0)) {
@@ -406,7 +574,7 @@ ValidationScores Trainer::validate() {
 }
 
 void Trainer::save(const std::string& path) const {
-  internal::writeCheckpoint(path, impl_->net(), impl_->trainingRecord(), impl_->optimizer.get());
+  internal::writeCheckpoint(path, impl_->net(), impl_->trainingRecord(), impl_->optimizer.get(), &impl_->ema);
 }
 
 const TrainingOptions& Trainer::options() const { return impl_->options; }

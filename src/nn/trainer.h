@@ -34,14 +34,40 @@ struct TrainingOptions {
   int epochs = 1000;           ///< one epoch = crops_per_scene crops from every training scene
   int crops_per_scene = 1;
   int batch = 4;
+  /// Batches whose gradients are summed before each optimiser step: the effective batch is
+  /// batch × accumulate crops at the memory of `batch`.
+  int accumulate = 1;
   int crop = 24;               ///< crop edge in voxels (rounded up to the level multiple)
+  /// Where crops are drawn: kUniform anywhere in the scene (retrying mostly-unknown ones);
+  /// kSurface around a ground-truth surface voxel (occupied, with a free neighbour; occupied
+  /// if there is none) drawn uniformly, so that no crop is without occupied voxels.
+  enum class CropSampling { kUniform, kSurface };
+  CropSampling crop_sampling = CropSampling::kSurface;
+  /// Weight of each class in L_s: kNone (every voxel alike) or kInverseSqrtFrequency
+  /// (w_l ∝ f_l^−½ over the training scenes' occupied voxels, normalised so that the
+  /// frequency-weighted mean weight is 1), so that rare classes are not drowned by walls.
+  enum class ClassWeighting { kNone, kInverseSqrtFrequency };
+  ClassWeighting class_weighting = ClassWeighting::kNone;
   double learning_rate = 1e-4;
+  /// Linear warm-up over the first warmup_steps optimiser steps (0: none).
+  int warmup_steps = 0;
+  /// After the warm-up: kStep, the step decay below; kCosine, a cosine from learning_rate to
+  /// min_learning_rate over the remaining steps of the run.
+  enum class Schedule { kStep, kCosine };
+  Schedule schedule = Schedule::kStep;
+  double min_learning_rate = 0;
+  /// Decay of an exponential moving average of the weights after every optimiser step (0: none);
+  /// validation and the best checkpoint then use the averaged weights.
+  double ema_decay = 0;
   /// Step decay: epoch e (1-based) trains at learning_rate · lr_decay^⌊(e−1) / lr_decay_every⌋;
   /// lr_decay_every = 0 keeps the rate constant.
   int lr_decay_every = 0;
   double lr_decay = 0.1;
-  /// The learning rate of epoch `epoch` (1-based) under the schedule above.
+  /// The learning rate of epoch `epoch` (1-based) under the step decay above.
   double learningRateAt(int epoch) const;
+  /// The learning rate of optimiser step `step` (0-based over the run of `total_steps`) in
+  /// epoch `epoch`: the warm-up, then the schedule.
+  double learningRate(int epoch, int64_t step, int64_t total_steps) const;
   double free_weight = 1.5;    ///< λ_f of L = L_s + λ_f L_f
   double band_voxels = 2.0;
   /// Fuse every k-th frame of each training scene (the paper's protocol: k = 10).
@@ -50,7 +76,8 @@ struct TrainingOptions {
   /// paper's ScanNet protocol) instead of the full one (the loader's concern).
   bool visible_target = false;
   uint64_t seed = 0;
-  int validate_every = 10;     ///< epochs; 0: never
+  int validate_every = 10;     ///< epochs; 0: never. Each validation that beats the best so far
+                               ///< (SA) also writes <checkpoint>.best.pt.
   int checkpoint_every = 10;   ///< epochs; the last epoch always writes one
   /// A standard model whose reconstruction network initialises this one (learned confidences
   /// on top of a pretrained network, paper §4).
@@ -58,6 +85,14 @@ struct TrainingOptions {
 };
 
 nlohmann::json toJson(const TrainingOptions& options);
+/// Parse and name the enumerations ("uniform"/"surface", "none"/"inverse-sqrt", "step"/"cosine");
+/// the parsers throw std::invalid_argument naming the bad value.
+std::string toString(TrainingOptions::CropSampling v);
+std::string toString(TrainingOptions::ClassWeighting v);
+std::string toString(TrainingOptions::Schedule v);
+TrainingOptions::CropSampling parseCropSampling(const std::string& s);
+TrainingOptions::ClassWeighting parseClassWeighting(const std::string& s);
+TrainingOptions::Schedule parseSchedule(const std::string& s);
 TrainingOptions trainingOptionsFromJson(const nlohmann::json& j);
 
 struct StepLosses {
@@ -69,6 +104,7 @@ struct EpochRecord {
   int steps = 0;
   StepLosses mean;  ///< over the epoch's steps
   double seconds = 0;
+  double learning_rate = 0;  ///< of the epoch's last step
   /// Validation (every validate_every epochs): SA, FA and completion TP rate over the val scenes.
   std::optional<double> val_sa, val_fa, val_tp;
 };

@@ -239,6 +239,23 @@ TEST(Loss, CrossEntropySeparatelyOverOccupiedAndFreeVoxelsUnknownExcluded) {
   EXPECT_NEAR(loss, ls + 1.5 * lf, 1e-6);
 }
 
+TEST(Loss, ClassWeightsWeighTheOccupiedTermPerVoxelClass) {
+  // K = 3: two occupied voxels of classes 0 and 1 with different losses; weights 3 and 1 give
+  // the weighted mean (3 a + b) / 4 instead of (a + b) / 2. Free space is unweighted.
+  torch::Tensor l = torch::zeros({1, 3, 1, 1, 3});
+  l[0][0][0][0][0] = 1.0;   // class-0 voxel: −log softmax(1, 0, 0)[0]
+  l[0][1][0][0][1] = -1.0;  // class-1 voxel: −log softmax(0, −1, 0)[1]
+  const torch::Tensor gt = torch::tensor({0, 1, 2}, torch::kInt64).view({1, 1, 1, 3});
+  const double a = -std::log(std::exp(1.0) / (std::exp(1.0) + 2));
+  const double b = -std::log(std::exp(-1.0) / (std::exp(-1.0) + 2));
+  StepLosses plain, weighted;
+  internal::semanticLoss(l, gt, 2, 1.0, &plain);
+  internal::semanticLoss(l, gt, 2, 1.0, &weighted, torch::tensor({3.f, 1.f, 1.f}));
+  EXPECT_NEAR(plain.semantic, (a + b) / 2, 1e-6);
+  EXPECT_NEAR(weighted.semantic, (3 * a + b) / 4, 1e-6);
+  EXPECT_NEAR(weighted.free, plain.free, 1e-7);
+}
+
 TEST(ReconstructionModel, TiledInferenceCoversEveryVoxelLikeUntiled) {
   // An untrained model couples voxels only weakly; this checks the tile bookkeeping (every voxel
   // written once, from the tile that owns it) on an awkward size. Agreement of a trained model

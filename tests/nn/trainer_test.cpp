@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 namespace semfuse::nn {
@@ -88,6 +89,98 @@ TEST(Trainer, TrainsOnGivenScenesAndValidatesThroughTheInjectedScorer) {
   }
   EXPECT_EQ(t.validate()[1], 0.25);
   EXPECT_EQ(ReconstructionModel::load((dir.path() / "m.pt").string()).training()["val_scenes"], 1);
+}
+
+/// A 24³ scene with one 3³ block of class 0 in a corner, free elsewhere.
+core::SceneVolumes cornerBlockScene() {
+  core::SceneVolumes s = slabScene(3);
+  s.grid.dims = {24, 24, 24};
+  const int K = s.labels.numLabels();
+  const size_t n = static_cast<size_t>(s.grid.numVoxels());
+  s.sensors[0].data_term.assign(n * K, 0.f);
+  s.sensors[0].count.assign(n, 1.f);
+  s.ground_truth = core::LabelVolume(s.grid, static_cast<uint8_t>(s.labels.freeLabel()));
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) s.ground_truth->labels[s.grid.index(i, j, k)] = 0;
+  for (size_t v = 0; v < n; ++v) s.sensors[0].data_term[v * K + s.ground_truth->labels[v]] = -1.f;
+  return s;
+}
+
+TEST(Trainer, SurfaceCropsAlwaysHoldOccupiedVoxelsUniformOnesOftenNot) {
+  auto run = [](TrainingOptions::CropSampling sampling) {
+    TrainingOptions o = smallRun(2);
+    o.batch = 1;
+    o.crops_per_scene = 20;
+    o.validate_every = 0;
+    o.crop_sampling = sampling;
+    Trainer t(o, [](const TrainingOptions&) {
+      TrainingScenes s;
+      s.train = {cornerBlockScene()};
+      return s;
+    });
+    int without_occupied = 0, steps = 0;
+    while (t.epochsDone() < 2)
+      t.trainEpoch([&](const TrainingProgress& p) { ++steps, without_occupied += p.last.semantic == 0; });
+    EXPECT_EQ(steps, 40);
+    return without_occupied;
+  };
+  EXPECT_EQ(run(TrainingOptions::CropSampling::kSurface), 0);
+  EXPECT_GT(run(TrainingOptions::CropSampling::kUniform), 10);  // the block fills 0.2 % of the room
+}
+
+TEST(Trainer, AccumulationWarmupCosineEmaAndTheBestCheckpointResumeExactly) {
+  TrainingOptions o = smallRun(4);
+  o.checkpoint_every = 2;
+  o.accumulate = 2;
+  o.batch = 1;
+  o.warmup_steps = 2;
+  o.schedule = TrainingOptions::Schedule::kCosine;
+  o.min_learning_rate = 1e-4;
+  o.ema_decay = 0.9;
+  o.class_weighting = TrainingOptions::ClassWeighting::kInverseSqrtFrequency;
+  // Validation scores peak at the second validation: the best checkpoint is that epoch's. A
+  // run "killed" at its third validation (after the checkpoint of epoch 2) is resumed.
+  auto loader = [](int first_validation, int killed_at) {
+    return [=](const TrainingOptions&) {
+      TrainingScenes s;
+      s.train_names = {"a", "b"};
+      s.train = {slabScene(1), slabScene(2)};
+      s.num_val = 1;
+      s.validate = [n = std::make_shared<int>(first_validation), killed_at](const ReconstructionModel&) {
+        if (*n == killed_at) throw std::runtime_error("killed");
+        const double score[] = {0.3, 0.7, 0.5, 0.6};
+        return ValidationScores{score[(*n)++], 0, 0};
+      };
+      return s;
+    };
+  };
+  test::TempDir dir;
+  const std::string full = (dir.path() / "full.pt").string(), part = (dir.path() / "part.pt").string();
+  Trainer a(o, loader(0, -1));
+  EXPECT_EQ(a.stepsPerEpoch(), 2);  // 2 scenes × 2 crops / (batch 1 × accumulate 2)
+  a.run(full);
+  ASSERT_EQ(a.log().size(), 4u);
+  EXPECT_DOUBLE_EQ(a.log()[0].learning_rate, o.learningRate(1, 1, 8));  // warm-up: 2nd step
+  EXPECT_DOUBLE_EQ(o.learningRate(1, 0, 8), 0.5e-2);
+  EXPECT_DOUBLE_EQ(o.learningRate(1, 2, 8), 1e-2);                        // cosine starts at lr
+  EXPECT_NEAR(o.learningRate(4, 8, 8), 1e-4, 1e-12);                      // and ends at min
+  const ReconstructionModel best = ReconstructionModel::load(full + ".best.pt");
+  EXPECT_EQ(best.training()["best"]["epoch"], 2);
+  EXPECT_EQ(best.training()["epochs_done"], 2);
+
+  Trainer b(o, loader(0, 2));
+  EXPECT_THROW(b.run(part), std::runtime_error);
+  Trainer c = Trainer::resume(part, 0, loader(2, -1));
+  EXPECT_EQ(c.epochsDone(), 2);
+  c.run(part);
+  ASSERT_EQ(c.log().size(), 4u);
+  for (size_t e = 0; e < 4; ++e) EXPECT_DOUBLE_EQ(a.log()[e].mean.loss, c.log()[e].mean.loss) << e;
+  const core::SceneVolumes scene = slabScene(5);
+  EXPECT_EQ(ReconstructionModel::load(full).reconstruct(scene).probabilities,
+            ReconstructionModel::load(part).reconstruct(scene).probabilities);
+  EXPECT_EQ(ReconstructionModel::load(full + ".best.pt").reconstruct(scene).probabilities,
+            ReconstructionModel::load(part + ".best.pt").reconstruct(scene).probabilities);
 }
 
 TEST(Trainer, RejectsScenesOfOtherClassesOrWithoutGroundTruthNamingThem) {

@@ -29,10 +29,13 @@ std::vector<SensorTensors> sliceSensors(const std::vector<SensorTensors>& sensor
                                         const std::array<int64_t, 3>& begin,
                                         const std::array<int64_t, 3>& end);
 
-/// Writes the model (config, training record, weights, optionally an optimiser's state) to
-/// `path` atomically.
+/// Writes the model (config, training record, weights, optionally an optimiser's state and the
+/// moving average of the weights) to `path` atomically.
 void writeCheckpoint(const std::string& path, SemanticFusionNetImpl& net,
-                     const nlohmann::json& training, torch::optim::Optimizer* optimizer);
+                     const nlohmann::json& training, torch::optim::Optimizer* optimizer,
+                     const std::vector<torch::Tensor>* ema = nullptr);
+/// The moving average saved with a checkpoint (`count` tensors), or empty when it has none.
+std::vector<torch::Tensor> readEma(const std::string& path, size_t count);
 /// Restores the optimiser state saved with a checkpoint (training resume); throws
 /// core::ModelError when the checkpoint has none.
 void readOptimizerState(const std::string& path, torch::optim::Optimizer& optimizer);

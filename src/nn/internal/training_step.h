@@ -21,14 +21,18 @@ struct TrainingBatch {
 
 /// L = L_s + λ_f L_f (docs/method.md §6): mean cross-entropy of log_softmax(logits) over the
 /// ground-truth occupied voxels (L_s) and over the free voxels (L_f); unknown voxels (−1) are
-/// excluded; a term without voxels is 0. Fills `parts` with the detached values.
+/// excluded; a term without voxels is 0. With `class_weights` ([K], defined), L_s is the mean
+/// weighted by the weight of each voxel's class. Fills `parts` with the detached values.
 torch::Tensor semanticLoss(const torch::Tensor& logits, const torch::Tensor& ground_truth,
-                           int64_t free_label, double free_weight, StepLosses* parts = nullptr);
+                           int64_t free_label, double free_weight, StepLosses* parts = nullptr,
+                           const torch::Tensor& class_weights = {});
 
-/// zero_grad → fuse + reconstruct → loss → backward → `after_backward` (e.g. a gradient
-/// all-reduce) → optimiser step.
+/// zero_grad → for each batch: fuse + reconstruct → loss / n → backward (gradients summed over
+/// the n batches: one effective batch) → `after_backward` (e.g. a gradient all-reduce) →
+/// optimiser step. Returns the losses averaged over the batches.
 StepLosses trainingStep(SemanticFusionNetImpl& net, torch::optim::Optimizer& optimizer,
-                        const TrainingBatch& batch, double free_weight,
+                        const std::vector<TrainingBatch>& batches, double free_weight,
+                        const torch::Tensor& class_weights = {},
                         const std::function<void()>& after_backward = {});
 
 }  // namespace semfuse::nn::internal
