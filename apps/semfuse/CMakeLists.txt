@@ -3,5 +3,5 @@ add_executable(semfuse ${semfuse_cli_srcs})
 target_compile_definitions(semfuse PRIVATE SEMFUSE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(semfuse PRIVATE semfuse_pipeline semfuse_core semfuse_io semfuse_fusion semfuse_mesh
                       semfuse_sim semfuse_viz semfuse_eval semfuse_nn CLI11::CLI11)
-# The model the main command uses when --model is not given (docs/model.md).
-target_compile_definitions(semfuse PRIVATE SEMFUSE_DEFAULT_MODEL="${PROJECT_SOURCE_DIR}/models/default.pt")
+# Where `reconstruct` finds the shipped models when --model is not given (models/README.md).
+target_compile_definitions(semfuse PRIVATE SEMFUSE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

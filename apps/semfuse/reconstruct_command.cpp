@@ -20,7 +20,7 @@ namespace {
 struct ReconstructArgs {
   std::string dataset = "builtin:room";
   std::string format = "auto";
-  std::string model = SEMFUSE_DEFAULT_MODEL;
+  std::string model;  ///< empty: the shipped model for --sensors (pipeline::defaultModelPath)
   std::string out;
   std::vector<std::string> sensors;
   double voxel_size_m = 0;
@@ -36,7 +36,8 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   const core::Stopwatch clock;
   nn::setComputeThreads(a.threads);
   core::StagingDirectory staging(a.out, a.force);  // refuse early if --out exists
-  nn::ReconstructionModel model = nn::ReconstructionModel::load(a.model);
+  const std::string model_path = a.model.empty() ? pipeline::defaultModelPath(SEMFUSE_MODELS_DIR, a.sensors) : a.model;
+  nn::ReconstructionModel model = nn::ReconstructionModel::load(model_path);
   const core::Dataset dataset = openDatasetArg(a.dataset, a.format);
   pipeline::ReconstructRequest request;
   request.sensors = a.sensors;
@@ -46,7 +47,7 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   request.margin_voxels = a.margin;
   TerminalProgress progress(!a.quiet);
   const pipeline::ReconstructReport r = pipeline::reconstructToDirectory(
-      model, a.model, dataset, request, {command_line, a.format}, staging.path().string(),
+      model, model_path, dataset, request, {command_line, a.format}, staging.path().string(),
       progress.callbacks());
   staging.commit();
   if (!a.quiet)
@@ -64,18 +65,20 @@ void registerReconstructCommand(CLI::App& app) {
 confidence_<sensor> for learned-confidence models), mesh_<class>.ply (p = 0.5 surface of each
 class, watertight), confidence_<sensor>.png (horizontal slices at 20/40/60 % height), summary.json.
 The whole scene is processed at once when it fits half the available memory, else in tiles
-(--tile) with --margin voxels of overlap (docs/model.md). Without --model the shipped default
-model (models/default.pt, standard fusion of a kinect-like sensor on generated rooms) is used.
+(--tile) with --margin voxels of overlap (docs/model.md). Without --model a shipped model is used
+(models/README.md): the one trained for --sensors (models/<s1>+<s2>.learned.pt, else
+.standard.pt), else the single-sensor default (models/kinect.standard.pt, or models/default.pt).
 
 Examples:
   semfuse reconstruct --out out/room                          # built-in room, default model
   semfuse reconstruct --dataset sim/scene_0012 --model kinect.pt --out out/s12
   semfuse reconstruct --dataset sim/scene_0012 --model ks.pt --out out/s12-learned
+  semfuse reconstruct --dataset test/scene_0003 --sensors kinect,noisy-kinect --frame-step 10 --out out/t3
   semfuse eval --pred out/s12 --gt sim/scene_0012)");
   cmd->add_option("--dataset,-d", args->dataset, "Dataset (native directory, other layouts, builtin:room)")->capture_default_str();
-  cmd->add_option("--model,-m", args->model, "Model checkpoint (semfuse train)")->capture_default_str();
+  cmd->add_option("--model,-m", args->model, "Model checkpoint (semfuse train; default: the shipped one for --sensors)");
   cmd->add_option("--out,-o", args->out, "Output directory (must not exist unless --force)")->required();
-  cmd->add_option("--sensors", args->sensors, "Sensors to average (standard models only; default: the model's)")->delimiter(',');
+  cmd->add_option("--sensors", args->sensors, "Sensors to use (a learned model: exactly its own; default: the model's)")->delimiter(',');
   cmd->add_option("--voxel-size", args->voxel_size_m, "Voxel size (default: the model's)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();

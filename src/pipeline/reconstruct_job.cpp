@@ -11,6 +11,7 @@
 #include "viz/image_views.h"
 
 #include <algorithm>
+#include <filesystem>
 
 namespace semfuse::pipeline {
 
@@ -51,6 +52,22 @@ nlohmann::json writeConfidences(const std::string& dir, const nn::Reconstruction
 }
 
 }  // namespace
+
+std::string defaultModelPath(const std::string& models_dir, const std::vector<std::string>& sensors) {
+  std::vector<std::string> candidates;
+  if (!sensors.empty()) {
+    std::string set;
+    for (const auto& s : sensors) set += (set.empty() ? "" : "+") + s;
+    candidates = {set + ".learned.pt", set + ".standard.pt"};
+  }
+  candidates.push_back("kinect.standard.pt");
+  candidates.push_back("default.pt");
+  for (const auto& name : candidates) {
+    const std::string path = models_dir + "/" + name;
+    if (std::filesystem::exists(path)) return path;
+  }
+  throw core::ModelError(models_dir + ": no shipped model (looked for " + candidates.front() + " … default.pt); give --model");
+}
 
 SensorChoice chooseSensors(const nn::ModelConfig& model, const core::Dataset& dataset,
                            const std::vector<std::string>& requested) {

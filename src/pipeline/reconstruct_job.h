@@ -34,6 +34,12 @@ struct ConfidenceStats {
 };
 ConfidenceStats confidenceStats(const std::vector<float>& confidence, const std::vector<float>& count);
 
+/// The shipped model for a sensor set, from `models_dir`: "<s1>+<s2>….learned.pt", then
+/// "….standard.pt" for the sensors in the order given (when any are given), then the
+/// single-sensor default "kinect.standard.pt", then "default.pt". Throws core::ModelError
+/// naming the directory when none of them exists.
+std::string defaultModelPath(const std::string& models_dir, const std::vector<std::string>& sensors);
+
 struct ReconstructRequest {
   std::vector<std::string> sensors;  ///< see chooseSensors
   double voxel_size_m = 0;           ///< 0: the model's

@@ -2,9 +2,13 @@
 // statistics every result records.
 #include "pipeline/reconstruct_job.h"
 
+#include "common/test_data.h"
 #include "common/wall_dataset.h"
+#include "core/error.h"
 
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 namespace semfuse::pipeline {
 namespace {
@@ -37,6 +41,22 @@ TEST(ChooseSensors, RequestedThenTheModelsThenAStandardModelAveragesAll) {
   // A standard model whose sensor the dataset has keeps it.
   c = chooseSensors(model(nn::SensorFusion::kStandard, {"cam2"}), ds, {});
   EXPECT_TRUE(c.sensors.empty());
+}
+
+TEST(DefaultModelPath, TheModelOfTheSensorSetThenTheSingleSensorDefault) {
+  test::TempDir dir;
+  const std::string d = dir.path().string();
+  EXPECT_THROW(defaultModelPath(d, {}), core::ModelError);
+  std::ofstream(dir / "default.pt") << "x";
+  EXPECT_EQ(defaultModelPath(d, {}), d + "/default.pt");
+  std::ofstream(dir / "kinect.standard.pt") << "x";
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect.standard.pt");
+  std::ofstream(dir / "kinect+noisy-kinect.standard.pt") << "x";
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect+noisy-kinect.standard.pt");
+  std::ofstream(dir / "kinect+noisy-kinect.learned.pt") << "x";
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect+noisy-kinect.learned.pt");
+  EXPECT_EQ(defaultModelPath(d, {"noisy-kinect", "kinect"}), d + "/kinect.standard.pt");  // as named
+  EXPECT_EQ(defaultModelPath(d, {}), d + "/kinect.standard.pt");
 }
 
 TEST(ConfidenceStats, OverObservedVoxelsOnly) {
