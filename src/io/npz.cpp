@@ -1,8 +1,13 @@
 #include "io/npz.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zip.h>
 
 #include <cctype>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -224,9 +229,10 @@ class HeaderParser {
   size_t pos_ = 0;
 };
 
-/// Parses a .npy file held in memory; throws std::runtime_error with the reason.
-NpyArray decodeNpy(const std::vector<uint8_t>& file) {
-  if (file.size() < kMagicSize + 4 || std::memcmp(file.data(), kMagic, kMagicSize) != 0) {
+}  // namespace
+
+NpyHeader parseNpyHeader(const uint8_t* file, size_t size) {
+  if (size < kMagicSize + 4 || std::memcmp(file, kMagic, kMagicSize) != 0) {
     throw std::runtime_error("not a .npy array (bad magic)");
   }
   const uint8_t major = file[kMagicSize];
@@ -235,7 +241,7 @@ NpyArray decodeNpy(const std::vector<uint8_t>& file) {
     header_len = size_t(file[8]) | size_t(file[9]) << 8;
     preamble = 10;
   } else if (major == 2 || major == 3) {  // 3.0 only allows UTF-8 in the header
-    if (file.size() < 12) throw std::runtime_error("truncated .npy header");
+    if (size < 12) throw std::runtime_error("truncated .npy header");
     header_len =
         size_t(file[8]) | size_t(file[9]) << 8 | size_t(file[10]) << 16 | size_t(file[11]) << 24;
     preamble = 12;
@@ -243,33 +249,45 @@ NpyArray decodeNpy(const std::vector<uint8_t>& file) {
     throw std::runtime_error("unsupported .npy format version " + std::to_string(major) + "." +
                              std::to_string(file[kMagicSize + 1]));
   }
-  if (file.size() < preamble + header_len) throw std::runtime_error("truncated .npy header");
-  const std::string header(reinterpret_cast<const char*>(file.data()) + preamble, header_len);
+  if (size < preamble + header_len) throw std::runtime_error("truncated .npy header");
+  const std::string header(reinterpret_cast<const char*>(file) + preamble, header_len);
 
-  NpyArray a;
+  NpyHeader h;
   bool fortran_order = false;
-  HeaderParser(header).parse(a.dtype, fortran_order, a.shape);
+  HeaderParser(header).parse(h.dtype, fortran_order, h.shape);
   if (fortran_order) throw std::runtime_error("Fortran-ordered arrays are not supported");
-  if (a.dtype == "|u1" || a.dtype == "=u1") a.dtype = "<u1";
-  if (!a.dtype.empty() && a.dtype[0] == '>' && a.dtype != ">u1") {
-    throw std::runtime_error("big-endian dtype '" + a.dtype + "' is not supported");
+  if (h.dtype == "|u1" || h.dtype == "=u1") h.dtype = "<u1";
+  if (!h.dtype.empty() && h.dtype[0] == '>' && h.dtype != ">u1") {
+    throw std::runtime_error("big-endian dtype '" + h.dtype + "' is not supported");
   }
-  if (a.dtype == ">u1") a.dtype = "<u1";
-  const size_t item = itemSize(a.dtype);
+  if (h.dtype == ">u1") h.dtype = "<u1";
+  const size_t item = itemSize(h.dtype);
   if (item == 0) {
-    throw std::runtime_error("unsupported dtype '" + a.dtype +
+    throw std::runtime_error("unsupported dtype '" + h.dtype +
                              "' (supported: <f4, <f8, <u1, <u2, <u4, <i4)");
   }
-  const int64_t n = product(a.shape);
-  if (n < 0) throw std::runtime_error("shape " + shapeRepr(a.shape) + " is too large");
-  const size_t expected = size_t(n) * item;
-  const size_t have = file.size() - preamble - header_len;
-  if (have != expected) {
-    throw std::runtime_error("shape " + shapeRepr(a.shape) + " of " + a.dtype + " needs " +
-                             std::to_string(expected) + " data bytes, the array has " +
-                             std::to_string(have) + (have < expected ? " (truncated)" : ""));
+  const int64_t n = product(h.shape);
+  if (n < 0) throw std::runtime_error("shape " + shapeRepr(h.shape) + " is too large");
+  h.data_offset = preamble + header_len;
+  h.data_bytes = size_t(n) * item;
+  const size_t have = size - h.data_offset;
+  if (have != h.data_bytes) {
+    throw std::runtime_error("shape " + shapeRepr(h.shape) + " of " + h.dtype + " needs " +
+                             std::to_string(h.data_bytes) + " data bytes, the array has " +
+                             std::to_string(have) + (have < h.data_bytes ? " (truncated)" : ""));
   }
-  a.bytes.assign(file.begin() + std::ptrdiff_t(preamble + header_len), file.end());
+  return h;
+}
+
+namespace {
+
+/// Parses a .npy file held in memory; throws std::runtime_error with the reason.
+NpyArray decodeNpy(const std::vector<uint8_t>& file) {
+  const NpyHeader h = parseNpyHeader(file.data(), file.size());
+  NpyArray a;
+  a.dtype = h.dtype;
+  a.shape = h.shape;
+  a.bytes.assign(file.begin() + std::ptrdiff_t(h.data_offset), file.end());
   return a;
 }
 
@@ -351,6 +369,55 @@ void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
 void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
                     const std::vector<int32_t>& data) {
   addArray(arrays_, name, shape, data);
+}
+
+void writeNpy(const std::string& path, const std::vector<int64_t>& shape, const std::vector<float>& data) {
+  std::map<std::string, NpyArray> one;
+  addArray(one, "array", shape, data);
+  const std::string bytes = encodeNpy(one.at("array"));
+  core::writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) throw core::IoError(path, "cannot write file");
+  });
+}
+
+MappedNpy::MappedNpy(const std::string& path) : path_(path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw core::IoError(path, std::string("cannot open: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || st.st_size <= 0) {
+    ::close(fd);
+    throw core::IoError(path, "cannot read its size, or it is empty");
+  }
+  size_ = static_cast<size_t>(st.st_size);
+  map_ = ::mmap(nullptr, size_, PROT_READ, MAP_SHARED, fd, 0);
+  ::close(fd);  // the mapping keeps the file open
+  if (map_ == MAP_FAILED) {
+    map_ = nullptr;
+    throw core::IoError(path, std::string("cannot map: ") + std::strerror(errno));
+  }
+  try {
+    header_ = parseNpyHeader(static_cast<const uint8_t*>(map_), size_);
+  } catch (const std::runtime_error& e) {
+    ::munmap(map_, size_);
+    map_ = nullptr;
+    throw core::IoError(path, e.what());
+  }
+  if (header_.dtype != "<f4" || header_.data_offset % alignof(float) != 0) {
+    ::munmap(map_, size_);
+    map_ = nullptr;
+    throw core::IoError(path, "expected an aligned float32 (<f4) array, got " + header_.dtype);
+  }
+}
+
+MappedNpy::~MappedNpy() {
+  if (map_) ::munmap(map_, size_);
+}
+
+const float* MappedNpy::data() const {
+  return reinterpret_cast<const float*>(static_cast<const uint8_t*>(map_) + header_.data_offset);
 }
 
 void NpzWriter::write(const std::string& path) const {

@@ -37,6 +37,43 @@ class NpzWriter {
   std::map<std::string, NpyArray> arrays_;
 };
 
+/// The header of one .npy file: dtype, shape, and where its C-ordered data lies.
+struct NpyHeader {
+  std::string dtype;
+  std::vector<int64_t> shape;
+  size_t data_offset = 0;  ///< bytes from the start of the file
+  size_t data_bytes = 0;
+};
+/// Parses the .npy file held in `file` (`size` bytes, data included); throws std::runtime_error
+/// with the reason when it is not a little-endian C-ordered .npy of a supported dtype or its size
+/// does not match the shape.
+NpyHeader parseNpyHeader(const uint8_t* file, size_t size);
+
+/// Writes one float32 array as an uncompressed .npy file, atomically (temporary file + rename).
+/// Throws std::invalid_argument when the shape does not match the data, core::IoError naming
+/// the path when it cannot be written.
+void writeNpy(const std::string& path, const std::vector<int64_t>& shape, const std::vector<float>& data);
+
+/// A float32 .npy file mapped read-only into memory: random access to arrays larger than one
+/// wants to hold, through the page cache (pages are read when touched and can be dropped again).
+class MappedNpy {
+ public:
+  /// Throws core::IoError naming the file when it cannot be opened or is not a float32 .npy.
+  explicit MappedNpy(const std::string& path);
+  ~MappedNpy();
+  MappedNpy(const MappedNpy&) = delete;
+  MappedNpy& operator=(const MappedNpy&) = delete;
+
+  const std::vector<int64_t>& shape() const { return header_.shape; }
+  const float* data() const;
+
+ private:
+  std::string path_;
+  void* map_ = nullptr;
+  size_t size_ = 0;
+  NpyHeader header_;
+};
+
 /// Reads every array of an .npz file. Throws core::IoError naming the file if it is missing,
 /// not a zip, or holds an array that is not a little-endian C-ordered .npy.
 std::map<std::string, NpyArray> readNpz(const std::string& path);

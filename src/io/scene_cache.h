@@ -4,7 +4,9 @@
 
 #include "core/grid.h"
 #include "core/scene_volumes.h"
+#include "io/npz.h"
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -35,5 +37,34 @@ std::optional<core::SensorVolumes> readSensorCache(const std::string& path, cons
 /// Writes one sensor's volumes atomically (creating the directory). Throws core::IoError.
 void writeSensorCache(const std::string& path, const core::Grid& grid,
                       const core::SensorVolumes& volumes, int num_labels);
+
+/// cache_dir/<sensor>-<key suffix>.crops.npy: the same volumes uncompressed and interleaved per
+/// voxel, float32 [nz, ny, nx, K + 1 (+ kNumFeatures)] = data term, count (, features), so that
+/// training reads crops through a memory map instead of holding every scene.
+std::string sceneCropsPath(const std::string& cache_dir, const std::string& sensor,
+                           const SceneCacheKey& key);
+
+/// Writes one sensor's volumes as a crops file (atomically). Throws core::IoError.
+void writeSensorCrops(const std::string& path, const core::Grid& grid,
+                      const core::SensorVolumes& volumes, int num_labels);
+
+/// Reads boxes of a crops file through a memory map.
+class SensorCropReader {
+ public:
+  /// Throws core::IoError naming the file when it is missing, unreadable or not of `grid` with
+  /// num_labels (+ features) channels.
+  SensorCropReader(const std::string& path, const core::Grid& grid, int num_labels, bool features);
+  /// Whether `path` is a crops file of this shape (false when missing or different).
+  static bool matches(const std::string& path, const core::Grid& grid, int num_labels, bool features);
+  /// The volumes of the voxel box [begin, end) (x, y, z) inside the grid, named `name`.
+  core::SensorVolumes read(const std::string& name, const Eigen::Vector3i& begin,
+                           const Eigen::Vector3i& end) const;
+
+ private:
+  std::shared_ptr<const MappedNpy> file_;
+  core::Grid grid_;
+  int num_labels_;
+  bool features_;
+};
 
 }  // namespace semfuse::io

@@ -2,6 +2,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/feature_volume.h"
 #include "core/random.h"
 #include "core/timer.h"
 #include "nn/internal/model_impl.h"
@@ -20,19 +21,19 @@ using internal::SensorTensors;
 
 namespace {
 
-/// A training scene as tensors: the model's sensors and the ground truth (−1 = unknown).
+/// A training scene: its source, its ground truth as a [1, nz, ny, nx] uint8 tensor (255 =
+/// unknown) and the crop anchors.
 struct SceneTensors {
-  std::string name;
-  std::vector<SensorTensors> sensors;  // [1, C, nz, ny, nx]
-  torch::Tensor ground_truth;          // [1, nz, ny, nx] int64
-  std::vector<int64_t> anchors;        // linear indices of its surface voxels (crop centres)
+  TrainingScene scene;
+  torch::Tensor ground_truth;    // [1, nz, ny, nx] uint8
+  std::vector<int64_t> anchors;  // linear indices of its surface voxels (crop centres)
 };
 
 /// Ground-truth surface voxels (occupied with a free voxel among their 26 neighbours) of a
-/// [1, D, H, W] label tensor as linear indices; the occupied voxels if there is no surface.
+/// [1, D, H, W] uint8 label tensor as linear indices; the occupied voxels if there is no surface.
 std::vector<int64_t> surfaceAnchors(const torch::Tensor& gt, int64_t free_label) {
   torch::NoGradGuard no_grad;
-  const torch::Tensor occupied = (gt >= 0) & (gt != free_label);
+  const torch::Tensor occupied = (gt != core::kUnknownLabel) & (gt != free_label);
   const torch::Tensor free = (gt == free_label).to(torch::kFloat32).unsqueeze(0);
   const torch::Tensor near_free = torch::max_pool3d(free, 3, 1, 1).squeeze(0) > 0;
   torch::Tensor pick = occupied & near_free;
@@ -41,33 +42,61 @@ std::vector<int64_t> surfaceAnchors(const torch::Tensor& gt, int64_t free_label)
   return std::vector<int64_t>(idx.data_ptr<int64_t>(), idx.data_ptr<int64_t>() + idx.numel());
 }
 
-torch::Tensor groundTruthTensor(const core::LabelVolume& gt) {
-  const auto& g = gt.grid;
-  torch::Tensor t = torch::from_blob(const_cast<uint8_t*>(gt.labels.data()),
-                                     {1, g.dims.z(), g.dims.y(), g.dims.x()}, torch::kUInt8)
-                        .to(torch::kInt64);
+/// Labels as int64 with −1 for unknown (the loss's convention).
+torch::Tensor lossLabels(const torch::Tensor& gt_uint8) {
+  torch::Tensor t = gt_uint8.to(torch::kInt64);
   t.masked_fill_(t == core::kUnknownLabel, -1);
   return t;
 }
 
-/// Pads the spatial dims of every tensor at their end to at least `size` (zeros: unobserved;
-/// ground truth −1: unknown).
-void padToAtLeast(SceneTensors& s, int64_t size) {
-  const auto& ref = s.ground_truth;
-  const int64_t ez = std::max<int64_t>(0, size - ref.size(1)), ey = std::max<int64_t>(0, size - ref.size(2)),
-                ex = std::max<int64_t>(0, size - ref.size(3));
-  if (ez == 0 && ey == 0 && ex == 0) return;
+/// Pads the spatial dims (the last three) of `t` at their end to `size` with `value`.
+torch::Tensor padTo(const torch::Tensor& t, int64_t size, double value) {
+  const int64_t n = t.dim();
+  const int64_t ez = size - t.size(n - 3), ey = size - t.size(n - 2), ex = size - t.size(n - 1);
+  if (ez == 0 && ey == 0 && ex == 0) return t;
   namespace F = torch::nn::functional;
-  const auto opts = F::PadFuncOptions({0, ex, 0, ey, 0, ez});
-  for (auto& t : s.sensors) {
-    t.data_term = F::pad(t.data_term, opts);
-    t.count = F::pad(t.count, opts);
-    if (t.features.defined()) t.features = F::pad(t.features, opts);
-  }
-  s.ground_truth = F::pad(s.ground_truth, F::PadFuncOptions({0, ex, 0, ey, 0, ez}).value(-1));
+  return F::pad(t, F::PadFuncOptions({0, ex, 0, ey, 0, ez}).value(value));
+}
+
+/// The sub-box [b, e) (x, y, z) of channel-last per-voxel values on `grid`.
+std::vector<float> cutBox(const std::vector<float>& values, const core::Grid& grid, int channels,
+                          const Eigen::Vector3i& b, const Eigen::Vector3i& e) {
+  std::vector<float> out;
+  out.reserve(static_cast<size_t>((e - b).prod()) * static_cast<size_t>(channels));
+  for (int k = b.z(); k < e.z(); ++k)
+    for (int j = b.y(); j < e.y(); ++j) {
+      const float* row = &values[static_cast<size_t>(grid.index(b.x(), j, k)) * channels];
+      out.insert(out.end(), row, row + static_cast<size_t>(e.x() - b.x()) * channels);
+    }
+  return out;
 }
 
 }  // namespace
+
+TrainingScene TrainingScene::inMemory(core::SceneVolumes volumes, std::string name) {
+  volumes.validate();
+  TrainingScene t;
+  t.name = std::move(name);
+  t.grid = volumes.grid;
+  t.labels = volumes.labels;
+  t.ground_truth = volumes.ground_truth;
+  for (const auto& s : volumes.sensors) t.sensors.push_back(s.name);
+  auto held = std::make_shared<const core::SceneVolumes>(std::move(volumes));
+  t.read = [held](const Eigen::Vector3i& b, const Eigen::Vector3i& e) {
+    const int K = held->labels.numLabels();
+    std::vector<core::SensorVolumes> out;
+    for (const auto& s : held->sensors) {
+      core::SensorVolumes v;
+      v.name = s.name;
+      v.data_term = cutBox(s.data_term, held->grid, K, b, e);
+      v.count = cutBox(s.count, held->grid, 1, b, e);
+      if (!s.features.empty()) v.features = cutBox(s.features, held->grid, core::kNumFeatures, b, e);
+      out.push_back(std::move(v));
+    }
+    return out;
+  };
+  return t;
+}
 
 double TrainingOptions::learningRateAt(int epoch) const {
   if (lr_decay_every <= 0) return learning_rate;
@@ -206,8 +235,7 @@ struct Trainer::Impl {
     if (scenes.train.empty()) throw std::invalid_argument(o.data_dir + ": no training scenes");
     validator = std::move(scenes.validate);
     num_val = validator ? scenes.num_val : 0;
-    std::vector<core::SceneVolumes>& train_volumes = scenes.train;
-    const std::vector<std::string>& train_names = scenes.train_names;
+    std::vector<TrainingScene>& train_volumes = scenes.train;
 
     ModelConfig config;
     config.labels = train_volumes.front().labels;
@@ -220,38 +248,62 @@ struct Trainer::Impl {
     config.band_voxels = o.band_voxels;
     for (size_t i = 0; i < train_volumes.size(); ++i) {
       const auto& s = train_volumes[i];
-      const std::string name = i < train_names.size() ? train_names[i] : "scene " + std::to_string(i);
+      const std::string name = s.name.empty() ? "scene " + std::to_string(i) : s.name;
       if (!s.ground_truth) throw std::invalid_argument(o.data_dir + "/" + name + ": scene has no ground truth");
       if (s.labels != config.labels)
         throw std::invalid_argument(o.data_dir + "/" + name + ": classes differ from the first scene's");
       if (std::abs(s.grid.voxel_size_m - config.voxel_size_m) > 1e-9)
         throw std::invalid_argument(o.data_dir + "/" + name + ": voxel size differs from the first scene's");
+      if (s.sensors != o.sensors)
+        throw std::invalid_argument(o.data_dir + "/" + name + ": the scene's sensors differ from the run's");
     }
     if (!model) model = std::make_unique<ReconstructionModel>(ReconstructionModel::create(config, o.seed));
 
-    const int64_t crop = (o.crop + config.levelMultiple() - 1) / config.levelMultiple() * config.levelMultiple();
-    for (size_t i = 0; i < train_volumes.size(); ++i) {
+    for (auto& scene : train_volumes) {
       SceneTensors t;
-      t.name = i < train_names.size() ? train_names[i] : "";
-      t.sensors = internal::sceneTensors(net(), train_volumes[i]);
-      t.ground_truth = groundTruthTensor(*train_volumes[i].ground_truth);
-      padToAtLeast(t, crop);
+      const core::Grid& g = scene.grid;
+      t.ground_truth = torch::from_blob(scene.ground_truth->labels.data(), {1, g.dims.z(), g.dims.y(), g.dims.x()},
+                                        torch::kUInt8).clone();
       t.anchors = surfaceAnchors(t.ground_truth, config.labels.freeLabel());
+      scene.ground_truth.reset();  // held once, as the tensor
+      t.scene = std::move(scene);
       train.push_back(std::move(t));
     }
     if (o.class_weighting == TrainingOptions::ClassWeighting::kInverseSqrtFrequency) computeClassWeights();
   }
 
   /// Per-sensor mean and std of the confidence inputs over the observed training voxels.
+  /// The sensors of a box [b, e) (x, y, z) of a scene as [1, C, d, h, w] tensors, model order.
+  std::vector<SensorTensors> boxTensors(const SceneTensors& t, const Eigen::Vector3i& b,
+                                        const Eigen::Vector3i& e) const {
+    core::SceneVolumes box;
+    box.grid.dims = e - b;
+    box.grid.voxel_size_m = t.scene.grid.voxel_size_m;
+    box.labels = t.scene.labels;
+    box.sensors = t.scene.read(b, e);
+    return internal::sceneTensors(net(), box);
+  }
+
+  /// Per-sensor mean and std of the confidence inputs over the observed training voxels, one
+  /// scene at a time (sums in double precision; std with Bessel's correction).
   void computeStandardisation() {
-    for (size_t s = 0; s < options.sensors.size(); ++s) {
-      std::vector<torch::Tensor> rows;
-      for (const auto& scene : train) rows.push_back(net().rawInputs(scene.sensors[s]).to(torch::kFloat64));
-      const torch::Tensor x = torch::cat(rows, 0);
-      if (x.size(0) < 2)
-        throw std::invalid_argument("sensor '" + options.sensors[s] + "' observes no training voxel");
-      const torch::Tensor mean = x.mean(0);
-      torch::Tensor std = x.std(0);
+    const size_t S = options.sensors.size();
+    std::vector<torch::Tensor> sum(S), sum_sq(S);
+    std::vector<int64_t> n(S, 0);
+    for (const auto& scene : train) {
+      const std::vector<SensorTensors> all = boxTensors(scene, Eigen::Vector3i::Zero(), scene.scene.grid.dims);
+      for (size_t s = 0; s < S; ++s) {
+        const torch::Tensor x = net().rawInputs(all[s]).to(torch::kFloat64);
+        sum[s] = sum[s].defined() ? sum[s] + x.sum(0) : x.sum(0);
+        sum_sq[s] = sum_sq[s].defined() ? sum_sq[s] + (x * x).sum(0) : (x * x).sum(0);
+        n[s] += x.size(0);
+      }
+    }
+    for (size_t s = 0; s < S; ++s) {
+      if (n[s] < 2) throw std::invalid_argument("sensor '" + options.sensors[s] + "' observes no training voxel");
+      const torch::Tensor mean = sum[s] / static_cast<double>(n[s]);
+      const torch::Tensor var = (sum_sq[s] - static_cast<double>(n[s]) * mean * mean) / static_cast<double>(n[s] - 1);
+      torch::Tensor std = var.clamp_min(0).sqrt();
       std = torch::where(std > 1e-6, std, torch::ones_like(std));
       net().setStandardisation(s, mean.to(torch::kFloat32), std.to(torch::kFloat32));
     }
@@ -284,8 +336,8 @@ struct Trainer::Impl {
     const int64_t K = net().config().labels.numLabels();
     torch::Tensor counts = torch::zeros({K}, torch::kFloat64);
     for (const auto& scene : train) {
-      const torch::Tensor g = scene.ground_truth.flatten();
-      counts += torch::bincount(g.masked_select(g >= 0), {}, K).to(torch::kFloat64);
+      const torch::Tensor g = scene.ground_truth.flatten().to(torch::kInt64);
+      counts += torch::bincount(g.masked_select(g < K), {}, K).to(torch::kFloat64);
     }
     torch::Tensor f = counts.slice(0, 0, K - 1);
     f = f / f.sum().clamp_min(1);
@@ -341,7 +393,7 @@ struct Trainer::Impl {
   void sampleCrop(const SceneTensors& scene, std::mt19937_64& rng, std::vector<std::vector<torch::Tensor>>& parts,
                   std::vector<torch::Tensor>& gts) {
     const int64_t c = cropSize();
-    const auto& gt = scene.ground_truth;
+    const auto& gt = scene.ground_truth;  // [1, D, H, W]; sizes below are the scene's
     std::array<int64_t, 3> b{};
     const bool surface = options.crop_sampling == TrainingOptions::CropSampling::kSurface && !scene.anchors.empty();
     if (surface) {
@@ -359,27 +411,32 @@ struct Trainer::Impl {
         b[d] = range > 0 ? static_cast<int64_t>(rng() % static_cast<uint64_t>(range + 1)) : 0;
       }
       const torch::Tensor g = gt.slice(1, b[0], b[0] + c).slice(2, b[1], b[1] + c).slice(3, b[2], b[2] + c);
-      const double known = (g >= 0).sum().item<double>() / static_cast<double>(g.numel());
+      // Voxels beyond a scene smaller than the crop are padded unknown: count them as such.
+      const double known = (g != core::kUnknownLabel).sum().item<double>() / static_cast<double>(c * c * c);
       if (known >= 0.1) break;
     }
     const int k = static_cast<int>(rng() % 4);
     const bool flip_x = rng() & 1, flip_y = rng() & 1;
-    auto augment = [&](torch::Tensor t, int64_t first_spatial) {
+    // The box inside the scene (a scene smaller than the crop is padded at its end).
+    const Eigen::Vector3i lo(static_cast<int>(b[2]), static_cast<int>(b[1]), static_cast<int>(b[0]));
+    const Eigen::Vector3i hi = (lo + Eigen::Vector3i::Constant(static_cast<int>(c))).cwiseMin(scene.scene.grid.dims);
+    auto augment = [&](torch::Tensor t, int64_t first_spatial, double pad) {
       // spatial dims: first_spatial = z, +1 = y, +2 = x
-      t = t.slice(first_spatial, b[0], b[0] + c).slice(first_spatial + 1, b[1], b[1] + c)
-              .slice(first_spatial + 2, b[2], b[2] + c);
+      t = padTo(t, c, pad);
       if (k) t = torch::rot90(t, k, {first_spatial + 1, first_spatial + 2});
       if (flip_x) t = t.flip({first_spatial + 2});
       if (flip_y) t = t.flip({first_spatial + 1});
       return t.contiguous();
     };
-    for (size_t s = 0; s < scene.sensors.size(); ++s) {
-      const auto& st = scene.sensors[s];
-      parts[s * 3 + 0].push_back(augment(st.data_term, 2));
-      parts[s * 3 + 1].push_back(augment(st.count, 2));
-      if (st.features.defined()) parts[s * 3 + 2].push_back(augment(st.features, 2));
+    const std::vector<SensorTensors> box = boxTensors(scene, lo, hi);
+    for (size_t s = 0; s < box.size(); ++s) {
+      const auto& st = box[s];
+      parts[s * 3 + 0].push_back(augment(st.data_term, 2, 0));
+      parts[s * 3 + 1].push_back(augment(st.count, 2, 0));
+      if (st.features.defined()) parts[s * 3 + 2].push_back(augment(st.features, 2, 0));
     }
-    gts.push_back(augment(gt, 1));
+    const torch::Tensor gt_box = gt.slice(1, lo.z(), hi.z()).slice(2, lo.y(), hi.y()).slice(3, lo.x(), hi.x());
+    gts.push_back(augment(lossLabels(gt_box), 1, -1));
   }
 
   EpochRecord trainEpoch(const ProgressFn& progress) {

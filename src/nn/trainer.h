@@ -119,10 +119,26 @@ struct TrainingProgress {
 /// Scores of a model on the validation scenes: SA, FA and completion TP rate, pooled over them.
 using ValidationScores = std::array<double, 3>;
 
+/// A training scene, read box by box so that a run over many scenes holds only its crops: the
+/// grid, label set and ground truth (one byte per voxel) in memory, the sensors' volumes behind
+/// `read` (pipeline/training_data.h maps them from files; inMemory holds them).
+struct TrainingScene {
+  std::string name;  ///< for error messages
+  core::Grid grid;
+  core::LabelSet labels;
+  std::optional<core::LabelVolume> ground_truth;  ///< on `grid`
+  std::vector<std::string> sensors;               ///< what `read` returns, in this order
+  /// The sensors' volumes (mean data term, count, features if fused with them; channel last as
+  /// in core::SensorVolumes) of the voxel box [begin, end) (x, y, z), inside the grid.
+  std::function<std::vector<core::SensorVolumes>(const Eigen::Vector3i& begin, const Eigen::Vector3i& end)> read;
+
+  /// A scene whose volumes are held in memory.
+  static TrainingScene inMemory(core::SceneVolumes volumes, std::string name = "");
+};
+
 /// What a run trains and validates on.
 struct TrainingScenes {
-  std::vector<std::string> train_names;      ///< for error messages
-  std::vector<core::SceneVolumes> train;     ///< the model's sensors, with ground truth
+  std::vector<TrainingScene> train;          ///< with the model's sensors and ground truth
   size_t num_val = 0;                        ///< validation scenes behind `validate`
   /// Scores the model on the validation scenes; empty when there are none.
   std::function<ValidationScores(const ReconstructionModel&)> validate;

@@ -146,5 +146,38 @@ TEST(SceneCache, ReadsBackWhatWasWrittenOnTheSameGridOnly) {
   EXPECT_FALSE(readSensorCache(path, g, "kinect", 3, true).has_value());
 }
 
+TEST(SceneCache, CropsFilesReadBackAnyBoxOfTheVolumes) {
+  test::TempDir dir;
+  const core::Grid g = smallGrid();  // 4 × 3 × 2
+  const core::SensorVolumes v = someVolumes(g, 3, true);
+  const std::string path = sceneCropsPath((dir.path() / "s").string(), "kinect", {0.25, 2.0, true});
+  EXPECT_FALSE(SensorCropReader::matches(path, g, 3, true));
+  writeSensorCrops(path, g, v, 3);
+  EXPECT_TRUE(SensorCropReader::matches(path, g, 3, true));
+  EXPECT_FALSE(SensorCropReader::matches(path, g, 3, false));  // another channel count
+  core::Grid other = g;
+  other.dims.x() = 5;
+  EXPECT_FALSE(SensorCropReader::matches(path, other, 3, true));
+  EXPECT_THROW(SensorCropReader(path, other, 3, true), core::IoError);
+
+  const SensorCropReader reader(path, g, 3, true);
+  const Eigen::Vector3i b(1, 1, 0), e(4, 3, 2);  // a 3 × 2 × 2 box
+  const core::SensorVolumes box = reader.read("kinect", b, e);
+  ASSERT_EQ(box.count.size(), 12u);
+  size_t n = 0;
+  for (int k = b.z(); k < e.z(); ++k)
+    for (int j = b.y(); j < e.y(); ++j)
+      for (int i = b.x(); i < e.x(); ++i, ++n) {
+        const size_t src = static_cast<size_t>(g.index(i, j, k));
+        ASSERT_EQ(box.count[n], v.count[src]);
+        for (int l = 0; l < 3; ++l) ASSERT_EQ(box.data_term[n * 3 + l], v.data_term[src * 3 + l]);
+        for (int f = 0; f < core::kNumFeatures; ++f)
+          ASSERT_EQ(box.features[n * core::kNumFeatures + f], v.features[src * core::kNumFeatures + f]);
+      }
+  // numpy reads it as a plain [z, y, x, channel] array.
+  const MappedNpy raw(path);
+  EXPECT_EQ(raw.shape(), (std::vector<int64_t>{2, 3, 4, 3 + 1 + core::kNumFeatures}));
+}
+
 }  // namespace
 }  // namespace semfuse::io

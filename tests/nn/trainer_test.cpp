@@ -63,8 +63,7 @@ TEST(Trainer, TrainsOnGivenScenesAndValidatesThroughTheInjectedScorer) {
   TrainingSceneLoader load = [&](const TrainingOptions& o) {
     EXPECT_EQ(o.data_dir, "in-memory");
     TrainingScenes scenes;
-    scenes.train_names = {"a", "b"};
-    scenes.train = {slabScene(1), slabScene(2)};
+    scenes.train = {TrainingScene::inMemory(slabScene(1), "a"), TrainingScene::inMemory(slabScene(2), "b")};
     scenes.num_val = 1;
     scenes.validate = [&](const ReconstructionModel& model) {
       ++validations;
@@ -116,7 +115,7 @@ TEST(Trainer, SurfaceCropsAlwaysHoldOccupiedVoxelsUniformOnesOftenNot) {
     o.crop_sampling = sampling;
     Trainer t(o, [](const TrainingOptions&) {
       TrainingScenes s;
-      s.train = {cornerBlockScene()};
+      s.train = {TrainingScene::inMemory(cornerBlockScene())};
       return s;
     });
     int without_occupied = 0, steps = 0;
@@ -144,8 +143,7 @@ TEST(Trainer, AccumulationWarmupCosineEmaAndTheBestCheckpointResumeExactly) {
   auto loader = [](int first_validation, int killed_at) {
     return [=](const TrainingOptions&) {
       TrainingScenes s;
-      s.train_names = {"a", "b"};
-      s.train = {slabScene(1), slabScene(2)};
+      s.train = {TrainingScene::inMemory(slabScene(1), "a"), TrainingScene::inMemory(slabScene(2), "b")};
       s.num_val = 1;
       s.validate = [n = std::make_shared<int>(first_validation), killed_at](const ReconstructionModel&) {
         if (*n == killed_at) throw std::runtime_error("killed");
@@ -187,8 +185,7 @@ TEST(Trainer, RejectsScenesOfOtherClassesOrWithoutGroundTruthNamingThem) {
   auto loader = [](core::SceneVolumes second) -> TrainingSceneLoader {
     return [second](const TrainingOptions&) {
       TrainingScenes scenes;
-      scenes.train_names = {"first", "second"};
-      scenes.train = {slabScene(1), second};
+      scenes.train = {TrainingScene::inMemory(slabScene(1), "first"), TrainingScene::inMemory(second, "second")};
       return scenes;
     };
   };
