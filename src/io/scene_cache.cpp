@@ -111,9 +111,8 @@ bool SensorCropReader::matches(const std::string& path, const core::Grid& grid, 
 
 SensorCropReader::SensorCropReader(const std::string& path, const core::Grid& grid, int num_labels,
                                    bool features)
-    : file_(std::make_shared<const MappedNpy>(path)), grid_(grid), num_labels_(num_labels),
-      features_(features) {
-  if (file_->shape() != cropsShape(grid, num_labels, features))
+    : path_(path), grid_(grid), num_labels_(num_labels), features_(features) {
+  if (MappedNpy(path).shape() != cropsShape(grid, num_labels, features))
     throw core::IoError(path, "crops file of another grid or channel count (stale cache: delete it)");
 }
 
@@ -127,7 +126,10 @@ core::SensorVolumes SensorCropReader::read(const std::string& name, const Eigen:
   v.data_term.resize(n * K);
   v.count.resize(n);
   if (features_) v.features.resize(n * core::kNumFeatures);
-  const float* data = file_->data();
+  const MappedNpy file(path_);
+  if (file.shape() != cropsShape(grid_, num_labels_, features_))
+    throw core::IoError(path_, "crops file changed while training (another run rewrote the cache?)");
+  const float* data = file.data();
   size_t out = 0;
   for (int k = b.z(); k < e.z(); ++k)
     for (int j = b.y(); j < e.y(); ++j)

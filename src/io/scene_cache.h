@@ -48,7 +48,8 @@ std::string sceneCropsPath(const std::string& cache_dir, const std::string& sens
 void writeSensorCrops(const std::string& path, const core::Grid& grid,
                       const core::SensorVolumes& volumes, int num_labels);
 
-/// Reads boxes of a crops file through a memory map.
+/// Reads boxes of a crops file through a memory map, mapped for each read only, so that what a
+/// read touched leaves the process with it (it stays in the page cache while memory allows).
 class SensorCropReader {
  public:
   /// Throws core::IoError naming the file when it is missing, unreadable or not of `grid` with
@@ -61,7 +62,7 @@ class SensorCropReader {
                            const Eigen::Vector3i& end) const;
 
  private:
-  std::shared_ptr<const MappedNpy> file_;
+  std::string path_;
   core::Grid grid_;
   int num_labels_;
   bool features_;

@@ -533,6 +533,12 @@ struct Trainer::Impl {
   }
 };
 
+std::string bestCheckpointPath(const std::string& checkpoint) {
+  const std::string ext = ".pt";
+  const bool pt = checkpoint.size() > ext.size() && checkpoint.compare(checkpoint.size() - ext.size(), ext.size(), ext) == 0;
+  return (pt ? checkpoint.substr(0, checkpoint.size() - ext.size()) : checkpoint) + ".best.pt";
+}
+
 Trainer::Trainer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Trainer::Trainer(Trainer&&) noexcept = default;
 Trainer::~Trainer() = default;
@@ -606,7 +612,7 @@ void Trainer::run(const std::string& checkpoint_path, const ProgressFn& progress
         m.best_epoch = rec.epoch;
         m.log.push_back(rec);  // the best model's record ends with its own epoch
         m.withEmaWeights([&] {
-          internal::writeCheckpoint(checkpoint_path + ".best.pt", m.net(), m.trainingRecord(), nullptr);
+          internal::writeCheckpoint(bestCheckpointPath(checkpoint_path), m.net(), m.trainingRecord(), nullptr);
         });
         m.log.pop_back();
       }

@@ -77,7 +77,7 @@ struct TrainingOptions {
   bool visible_target = false;
   uint64_t seed = 0;
   int validate_every = 10;     ///< epochs; 0: never. Each validation that beats the best so far
-                               ///< (SA) also writes <checkpoint>.best.pt.
+                               ///< (SA) also writes bestCheckpointPath(checkpoint).
   int checkpoint_every = 10;   ///< epochs; the last epoch always writes one
   /// A standard model whose reconstruction network initialises this one (learned confidences
   /// on top of a pretrained network, paper §4).
@@ -115,6 +115,10 @@ struct TrainingProgress {
   StepLosses last;
   std::string stage;  ///< "train", "validate", "checkpoint"
 };
+
+/// Where a run checkpointed to `checkpoint` keeps its best validation: "m.pt" → "m.best.pt"
+/// (any other name gets ".best.pt" appended).
+std::string bestCheckpointPath(const std::string& checkpoint);
 
 /// Scores of a model on the validation scenes: SA, FA and completion TP rate, pooled over them.
 using ValidationScores = std::array<double, 3>;

@@ -163,9 +163,11 @@ TEST(Trainer, AccumulationWarmupCosineEmaAndTheBestCheckpointResumeExactly) {
   EXPECT_DOUBLE_EQ(o.learningRate(1, 0, 8), 0.5e-2);
   EXPECT_DOUBLE_EQ(o.learningRate(1, 2, 8), 1e-2);                        // cosine starts at lr
   EXPECT_NEAR(o.learningRate(4, 8, 8), 1e-4, 1e-12);                      // and ends at min
-  const ReconstructionModel best = ReconstructionModel::load(full + ".best.pt");
+  const ReconstructionModel best = ReconstructionModel::load(bestCheckpointPath(full));
   EXPECT_EQ(best.training()["best"]["epoch"], 2);
   EXPECT_EQ(best.training()["epochs_done"], 2);
+  EXPECT_EQ(bestCheckpointPath(full), (dir.path() / "full.best.pt").string());
+  EXPECT_EQ(bestCheckpointPath("model"), "model.best.pt");
 
   Trainer b(o, loader(0, 2));
   EXPECT_THROW(b.run(part), std::runtime_error);
@@ -177,8 +179,8 @@ TEST(Trainer, AccumulationWarmupCosineEmaAndTheBestCheckpointResumeExactly) {
   const core::SceneVolumes scene = slabScene(5);
   EXPECT_EQ(ReconstructionModel::load(full).reconstruct(scene).probabilities,
             ReconstructionModel::load(part).reconstruct(scene).probabilities);
-  EXPECT_EQ(ReconstructionModel::load(full + ".best.pt").reconstruct(scene).probabilities,
-            ReconstructionModel::load(part + ".best.pt").reconstruct(scene).probabilities);
+  EXPECT_EQ(ReconstructionModel::load(bestCheckpointPath(full)).reconstruct(scene).probabilities,
+            ReconstructionModel::load(bestCheckpointPath(part)).reconstruct(scene).probabilities);
 }
 
 TEST(Trainer, RejectsScenesOfOtherClassesOrWithoutGroundTruthNamingThem) {
