@@ -60,7 +60,9 @@ void runTrain(TrainArgs a, const CLI::App& cmd) {
                  static_cast<long long>(trainer->model().numParameters()), trainer->numTrainScenes(),
                  trainer->numValScenes(), o.epochs, trainer->stepsPerEpoch(), o.batch, o.crop,
                  static_cast<unsigned long long>(o.seed));
-  const size_t total = static_cast<size_t>(o.epochs) * static_cast<size_t>(trainer->stepsPerEpoch());
+  // The bar counts this process's steps (a resumed run's rate and ETA are its own).
+  const size_t first = static_cast<size_t>(trainer->epochsDone()) * static_cast<size_t>(trainer->stepsPerEpoch());
+  const size_t total = static_cast<size_t>(o.epochs) * static_cast<size_t>(trainer->stepsPerEpoch()) - first;
   ProgressBar bar("train", total, !a.quiet);
   size_t logged = trainer->log().size();
   trainer->run(a.out, [&](const nn::TrainingProgress& p) {
@@ -68,7 +70,7 @@ void runTrain(TrainArgs a, const CLI::App& cmd) {
       char suffix[96];
       std::snprintf(suffix, sizeof suffix, "epoch %d/%d loss %.4f (s %.4f f %.4f)", p.epoch, p.epochs,
                     p.last.loss, p.last.semantic, p.last.free);
-      bar.update(static_cast<size_t>(p.step), suffix);
+      bar.update(static_cast<size_t>(p.step) - first, suffix);
     }
     // Report the validation of the previous epochs as it appears in the log.
     for (; logged < trainer->log().size(); ++logged) {
