@@ -9,6 +9,28 @@
 
 namespace semfuse::pipeline {
 
+namespace {
+
+/// metrics.json keys of the scores measured under each protocol (docs/metrics.md).
+struct ScoreKeys {
+  const char *occupied, *free, *sa, *fa, *tp, *dist, *miou;
+};
+constexpr ScoreKeys kFullKeys{"gt_occupied", "gt_free", "sa", "fa", "completion_tp_rate", "surface_distance_vox", "miou"};
+constexpr ScoreKeys kVisibleKeys{"gt_visible_occupied", "gt_visible_free", "sa_visible", "fa_visible",
+                                 "tp_visible", "dist_visible_vox", "miou_visible"};
+
+void addScores(nlohmann::json& j, const eval::VolumeMetrics& m, const ScoreKeys& k) {
+  j[k.occupied] = m.gt_occupied;
+  j[k.free] = m.gt_free;
+  j[k.sa] = m.semantic_accuracy;
+  j[k.fa] = m.free_accuracy;
+  j[k.tp] = m.completion_tp_rate;
+  j[k.dist] = m.surface_distance_vox;
+  j[k.miou] = m.miou;
+}
+
+}  // namespace
+
 Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& ds,
                           const EvaluationOptions& options) {
   if (!ds.ground_truth)
@@ -29,29 +51,16 @@ Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& ds
   nlohmann::json& j = e.json;
   j["grid"] = {{"dims", {gt.grid.dims.x(), gt.grid.dims.y(), gt.grid.dims.z()}},
                {"voxel_size_m", gt.grid.voxel_size_m}};
-  j["gt_occupied"] = m.gt_occupied;
-  j["gt_free"] = m.gt_free;
+  addScores(j, m, kFullKeys);
   j["gt_unknown"] = m.gt_unknown;
-  j["sa"] = m.semantic_accuracy;
-  j["fa"] = m.free_accuracy;
   j["observed_occupied"] = m.observed_occupied;
   j["sa_observed"] = m.sa_observed;
-  j["completion_tp_rate"] = m.completion_tp_rate;
-  j["surface_distance_vox"] = m.surface_distance_vox;
-  j["miou"] = m.miou;
   nlohmann::json per_class = nlohmann::json::array();
   for (const auto& c : m.classes)
     per_class.push_back({{"class", c.name}, {"iou", c.iou}, {"gt_voxels", c.gt_voxels}, {"pred_voxels", c.pred_voxels}});
   j["classes"] = per_class;
   if (const std::optional<core::LabelVolume> visible_gt = ds.visibleGroundTruth()) {
-    const eval::VolumeMetrics& v = *(e.visible = eval::evaluateVolumes(labels, *visible_gt, ds.labels, &observed));
-    j["gt_visible_occupied"] = v.gt_occupied;
-    j["gt_visible_free"] = v.gt_free;
-    j["sa_visible"] = v.semantic_accuracy;
-    j["fa_visible"] = v.free_accuracy;
-    j["tp_visible"] = v.completion_tp_rate;
-    j["dist_visible_vox"] = v.surface_distance_vox;
-    j["miou_visible"] = v.miou;
+    addScores(j, *(e.visible = eval::evaluateVolumes(labels, *visible_gt, ds.labels, &observed)), kVisibleKeys);
   }
 
   const int free_label = ds.labels.freeLabel();
