@@ -1,5 +1,7 @@
-// The fused inference kernels against the operator-by-operator iteration (inference speed).
+// The fused kernels against the operator-by-operator iteration: the forward iteration (what
+// reconstruct runs) and the hand-written reverse pass (what training runs).
 #include "nn/internal/fused_primal_dual.h"
+#include "nn/internal/fused_solve.h"
 #include "nn/internal/primal_dual_net.h"
 
 #include <gtest/gtest.h>
@@ -89,6 +91,112 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{12, 3, 8, 12, 20, true},   // exact adjoint
                       Case{5, 2, 6, 4, 14, false},    // other widths (3K = 15 → 16, K = 5 → 8)
                       Case{3, 1, 5, 7, 9, false}));   // one level, odd sizes
+
+/// Weights large enough that the projection and the clip act in many voxels (in trained models
+/// they do; at the initial N(0, 0.001²) neither would).
+void largeWeights(PrimalDualNet& net, int64_t levels) {
+  torch::NoGradGuard no_grad;
+  for (int64_t l = 0; l < levels; ++l) {
+    net->level(l)->w1.normal_(0.0, 0.4);
+    if (net->level(l)->w2.defined()) net->level(l)->w2.normal_(0.0, 0.4);
+  }
+}
+
+class FusedSolveGradientTest : public ::testing::TestWithParam<Case> {};
+
+// In double precision, the gradients of a loss of u₀ with respect to every encoded data term and
+// every W1/W2 agree between the hand-written reverse pass and autograd through the operator
+// iteration, for a batch of two different volumes and 7 iterations in checkpointed segments of
+// 3 (3 + 3 + 1: a partial last segment).
+TEST_P(FusedSolveGradientTest, MatchesAutogradThroughTheOperators) {
+  const Case c = GetParam();
+  torch::manual_seed(5);
+  PrimalDualNet net(PrimalDualNetOptions(c.K).levels(c.levels).iterations(7).exact_adjoint(c.exact).checkpoint_segment(3));
+  largeWeights(net, c.levels);
+  net->to(torch::kFloat64);
+  const torch::Tensor f = torch::randn({2, c.K, c.d, c.h, c.w}, torch::kFloat64) * 2.0;
+  std::vector<torch::Tensor> f_tilde;
+  {
+    torch::NoGradGuard no_grad;
+    for (const auto& t : net->encode(f)) f_tilde.push_back(t.detach().requires_grad_(true));
+  }
+  const torch::Tensor weights = torch::randn({2, c.K, c.d, c.h, c.w}, torch::kFloat64);
+  std::vector<torch::Tensor> params;
+  for (int64_t l = 0; l < c.levels; ++l) {
+    params.push_back(net->level(l)->w1);
+    if (net->level(l)->w2.defined()) params.push_back(net->level(l)->w2);
+  }
+  std::vector<torch::Tensor> targets(f_tilde);
+  targets.insert(targets.end(), params.begin(), params.end());
+
+  PrimalDualState state = net->initialState(f_tilde);
+  for (int i = 0; i < 7; ++i) net->iterate(state, f_tilde);
+  const torch::Tensor u_operators = state.u[0];
+  const auto g_operators = torch::autograd::grad({(u_operators * weights).sum()}, targets);
+  const torch::Tensor u_fused = fusedSolve(*net, f_tilde);
+  const auto g_fused = torch::autograd::grad({(u_fused * weights).sum()}, targets);
+
+  EXPECT_LT((u_fused - u_operators).abs().max().item<double>(), 1e-12);
+  for (size_t i = 0; i < targets.size(); ++i) {
+    const double scale = g_operators[i].abs().max().item<double>();
+    const double error = (g_fused[i] - g_operators[i]).abs().max().item<double>();
+    std::printf("%s %zu: max |gradient| %.3e, max |fused - operators| %.3e\n",
+                i < f_tilde.size() ? "f_tilde" : "weight", i < f_tilde.size() ? i : i - f_tilde.size(), scale,
+                error);
+    EXPECT_GT(scale, 1e-6) << "gradient " << i << " vanishes: the check would be vacuous";
+    EXPECT_LE(error, 1e-9 * scale) << "gradient " << i;
+  }
+  // Not vacuous: the clip and the projection acted, so their adjoints were exercised.
+  const double clipped = ((u_operators == 0) | (u_operators == 1)).to(torch::kFloat64).mean().item<double>();
+  const torch::Tensor m = state.m[0].reshape({2, c.K, 3, -1});
+  const double projected = ((m * m).sum(2) > 1 - 1e-9).to(torch::kFloat64).mean().item<double>();
+  std::printf("clipped %.2f of u0, projected %.2f of the finest duals\n", clipped, projected);
+  EXPECT_GT(clipped, 0.05);
+  EXPECT_GT(projected, 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Modes, FusedSolveGradientTest,
+    ::testing::Values(Case{12, 3, 8, 12, 20, false},  // the real K; rows of 20/10/5 voxels: tails
+                      Case{12, 3, 8, 12, 20, true},   // exact adjoint
+                      Case{5, 2, 6, 4, 14, false},    // other widths
+                      Case{3, 1, 5, 7, 9, false}));   // one level, odd sizes
+
+// In float (training), the same comparison holds to the float iteration's own rounding.
+TEST(FusedSolve, FloatGradientsMatchTheOperators) {
+  torch::manual_seed(6);
+  PrimalDualNet net(PrimalDualNetOptions(12).levels(3).iterations(10).checkpoint_segment(10));
+  const torch::Tensor f = torch::randn({2, 12, 8, 8, 8}) * 2.0;
+  std::vector<torch::Tensor> f_tilde;
+  for (const auto& t : net->encode(f)) f_tilde.push_back(t.detach().requires_grad_(true));
+  const torch::Tensor weights = torch::randn({2, 12, 8, 8, 8});
+  PrimalDualState state = net->initialState(f_tilde);
+  for (int i = 0; i < 10; ++i) net->iterate(state, f_tilde);
+  std::vector<torch::Tensor> targets(f_tilde);
+  targets.push_back(net->level(0)->w1);
+  targets.push_back(net->level(1)->w2);
+  const auto g_operators = torch::autograd::grad({(state.u[0] * weights).sum()}, targets);
+  const auto g_fused = torch::autograd::grad({(fusedSolve(*net, f_tilde) * weights).sum()}, targets);
+  for (size_t i = 0; i < targets.size(); ++i) {
+    const double scale = g_operators[i].abs().max().item<double>();
+    EXPECT_GT(scale, 0.0);
+    EXPECT_LE((g_fused[i] - g_operators[i]).abs().max().item<double>(), 1e-4 * scale) << "gradient " << i;
+  }
+}
+
+// The network's forward (and so training) runs the fused solve; its gradients reach the data
+// term's encoders through it.
+TEST(FusedSolve, ForwardRunsItAndGradientsReachTheEncoders) {
+  torch::manual_seed(7);
+  PrimalDualNet net(PrimalDualNetOptions(4).levels(2).iterations(4).checkpoint_segment(2));
+  const torch::Tensor f = torch::randn({1, 4, 4, 4, 4});
+  const torch::Tensor p = net->forward(f);
+  ASSERT_TRUE(p.grad_fn());
+  p.select(1, 0).sum().backward();
+  for (const auto& named : net->named_parameters())
+    EXPECT_TRUE(named.value().grad().defined() && named.value().grad().abs().sum().item<double>() > 0)
+        << named.key() << " got no gradient";
+}
 
 TEST(FusedPrimalDual, RejectsBatchesAndWrongLevels) {
   PrimalDualNet net(PrimalDualNetOptions(4).levels(2).iterations(1));

@@ -1,5 +1,7 @@
 #include "nn/internal/primal_dual_net.h"
 
+#include "nn/internal/fused_solve.h"
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -349,9 +351,15 @@ PrimalDualState PrimalDualNetImpl::solve(const torch::Tensor& f) {
   return s;
 }
 
+torch::Tensor PrimalDualNetImpl::solveFinest(const torch::Tensor& f) {
+  checkInput(f, "PrimalDualNet::solveFinest");
+  if (!fusedSolveSupports(*this, f)) return solve(f).u[0];
+  return fusedSolve(*this, encode(f));
+}
+
 torch::Tensor PrimalDualNetImpl::forward(const torch::Tensor& f) {
   checkInput(f, "PrimalDualNet::forward");
-  return decode(solve(f).u[0]);
+  return decode(solveFinest(f));
 }
 
 // --- helpers ----------------------------------------------------------------------------------

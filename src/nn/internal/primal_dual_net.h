@@ -91,9 +91,12 @@ class PrimalDualNetImpl : public torch::nn::Module {
   /// 2^(L−1) (padToLevelMultiple pads them).
   torch::Tensor forward(const torch::Tensor& f);
 
-  /// Runs encode, initialState and `iterations` iterations; returns the final state (u₀ is the
-  /// finest primal). Same input checks as forward.
+  /// Runs encode, initialState and `iterations` iterations on the LibTorch operators (autograd
+  /// differentiates them op by op); returns the final state. Same input checks as forward.
   PrimalDualState solve(const torch::Tensor& f);
+  /// u₀ of solve(f), on the fused kernels with their hand-written reverse pass where they apply
+  /// (CPU, K ≤ 32: fusedSolve), else solve(f).u[0]. What forward and training run.
+  torch::Tensor solveFinest(const torch::Tensor& f);
 
   /// The encoded data terms f̃_ℓ, ℓ = 0..L−1: f̃₀ = f + R₀(f), f̃_ℓ = A + R_ℓ(A) with
   /// A = avgpool₂(f̃_{ℓ−1}).

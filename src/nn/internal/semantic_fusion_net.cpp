@@ -148,8 +148,7 @@ void SemanticFusionNetImpl::setStandardSensors(const std::vector<std::string>& s
 }
 
 torch::Tensor SemanticFusionNetImpl::logits(const torch::Tensor& f) {
-  const PrimalDualState state = net_->solve(f);
-  return net_->logits(state.u[0]);
+  return net_->logits(net_->solveFinest(f));
 }
 
 }  // namespace semfuse::nn::internal

@@ -1,0 +1,120 @@
+#include "nn/internal/fused_solve.h"
+
+#include "nn/internal/fused_primal_dual.h"
+#include "nn/internal/primal_dual_net.h"
+
+#include <stdexcept>
+
+namespace semfuse::nn::internal {
+namespace {
+
+/// Inputs: f̃_0 … f̃_{L−1}, then the W parameters (level order, W1 before W2). Checkpoints are
+/// kept in saved_data as a tensor list (batch-element major), the only state backward needs
+/// besides f̃ (to recompute) and the module (its packed weights).
+struct FusedSolve : public torch::autograd::Function<FusedSolve> {
+  template <typename T>
+  static torch::Tensor run(torch::autograd::AutogradContext* ctx, PrimalDualNetImpl& net,
+                           const std::vector<torch::Tensor>& f_tilde, bool record) {
+    const int64_t N = f_tilde[0].size(0), iterations = net.options().iterations();
+    const int64_t segment = std::max<int64_t>(1, net.options().checkpoint_segment() > 0
+                                                     ? net.options().checkpoint_segment()
+                                                     : iterations);
+    std::vector<torch::Tensor> u0, checkpoints;
+    for (int64_t b = 0; b < N; ++b) {
+      std::vector<torch::Tensor> element;
+      for (const auto& t : f_tilde) element.push_back(t.slice(0, b, b + 1));
+      BasicFusedPrimalDual<T> solver(net, element);
+      if (record) {
+        for (auto& c : solver.run(iterations, segment)) checkpoints.push_back(std::move(c));
+      } else {
+        for (int64_t i = 0; i < iterations; ++i) solver.iterate();
+      }
+      u0.push_back(solver.finestPrimal());
+    }
+    if (record) {
+      ctx->saved_data["checkpoints"] = checkpoints;
+      ctx->saved_data["segment"] = segment;
+    }
+    return N == 1 ? u0[0] : torch::cat(u0);
+  }
+
+  static torch::autograd::variable_list forward(torch::autograd::AutogradContext* ctx, PrimalDualNetImpl* net,
+                                                bool record, at::TensorList inputs) {
+    const int64_t L = net->options().levels();
+    const std::vector<torch::Tensor> f_tilde(inputs.begin(), inputs.begin() + L);
+    // A raw pointer (saved_data holds IValues only): the module outlives backward() in training,
+    // where the graph also references its parameters.
+    ctx->saved_data["net"] = reinterpret_cast<int64_t>(net);
+    if (record) ctx->save_for_backward(f_tilde);
+    const bool is_double = f_tilde[0].scalar_type() == torch::kFloat64;
+    return {is_double ? run<double>(ctx, *net, f_tilde, record) : run<float>(ctx, *net, f_tilde, record)};
+  }
+
+  template <typename T>
+  static torch::autograd::variable_list reverse(torch::autograd::AutogradContext* ctx, PrimalDualNetImpl& net,
+                                                const torch::Tensor& grad) {
+    const int64_t L = net.options().levels(), iterations = net.options().iterations();
+    const int64_t segment = ctx->saved_data["segment"].toInt();
+    const std::vector<torch::Tensor> f_tilde = ctx->get_saved_variables();
+    const std::vector<torch::Tensor> checkpoints = ctx->saved_data["checkpoints"].toTensorVector();
+    const int64_t N = f_tilde[0].size(0), per_element = static_cast<int64_t>(checkpoints.size()) / std::max<int64_t>(N, 1);
+    std::vector<std::vector<torch::Tensor>> g_f(static_cast<size_t>(L));
+    std::vector<torch::Tensor> g_w1(static_cast<size_t>(L)), g_w2(static_cast<size_t>(L));
+    for (int64_t b = 0; b < N; ++b) {
+      std::vector<torch::Tensor> element;
+      for (const auto& t : f_tilde) element.push_back(t.detach().slice(0, b, b + 1));
+      BasicFusedPrimalDual<T> solver(net, element);
+      const std::vector<torch::Tensor> mine(checkpoints.begin() + b * per_element,
+                                            checkpoints.begin() + (b + 1) * per_element);
+      auto g = solver.backward(mine, iterations, segment, grad.slice(0, b, b + 1));
+      for (int64_t l = 0; l < L; ++l) {
+        g_f[static_cast<size_t>(l)].push_back(g.f_tilde[static_cast<size_t>(l)]);
+        auto add = [](torch::Tensor& sum, const torch::Tensor& v) {
+          if (v.defined()) sum = sum.defined() ? sum + v : v;
+        };
+        add(g_w1[static_cast<size_t>(l)], g.w1[static_cast<size_t>(l)]);
+        add(g_w2[static_cast<size_t>(l)], g.w2[static_cast<size_t>(l)]);
+      }
+    }
+    // None for (net, record), then f̃ per level and the parameters in input order.
+    torch::autograd::variable_list result{torch::Tensor(), torch::Tensor()};
+    for (int64_t l = 0; l < L; ++l) result.push_back(torch::cat(g_f[static_cast<size_t>(l)]));
+    for (int64_t l = 0; l < L; ++l) {
+      result.push_back(g_w1[static_cast<size_t>(l)]);
+      if (net.level(l)->w2.defined()) result.push_back(g_w2[static_cast<size_t>(l)]);
+    }
+    return result;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_out) {
+    auto* net = reinterpret_cast<PrimalDualNetImpl*>(ctx->saved_data["net"].toInt());
+    const torch::Tensor grad = grad_out[0];
+    if (grad.scalar_type() == torch::kFloat64) return reverse<double>(ctx, *net, grad);
+    return reverse<float>(ctx, *net, grad.to(torch::kFloat32));
+  }
+};
+
+}  // namespace
+
+bool fusedSolveSupports(const PrimalDualNetImpl& net, const torch::Tensor& f_tilde0) {
+  return FusedPrimalDual::supports(net.options().num_labels()) && f_tilde0.device().is_cpu() &&
+         (f_tilde0.scalar_type() == torch::kFloat32 || f_tilde0.scalar_type() == torch::kFloat64);
+}
+
+torch::Tensor fusedSolve(PrimalDualNetImpl& net, const std::vector<torch::Tensor>& f_tilde) {
+  const int64_t L = net.options().levels();
+  if (static_cast<int64_t>(f_tilde.size()) != L)
+    throw std::invalid_argument("fusedSolve: expected " + std::to_string(L) + " encoded levels");
+  std::vector<torch::Tensor> inputs(f_tilde.begin(), f_tilde.end());
+  bool record = false;
+  for (int64_t l = 0; l < L; ++l) {
+    inputs.push_back(net.level(l)->w1);
+    if (net.level(l)->w2.defined()) inputs.push_back(net.level(l)->w2);
+  }
+  if (torch::GradMode::is_enabled())
+    for (const auto& t : inputs) record = record || t.requires_grad();
+  return FusedSolve::apply(&net, record, at::TensorList(inputs))[0];
+}
+
+}  // namespace semfuse::nn::internal
