@@ -231,7 +231,7 @@ int trainStep(int repeats, int conv_reps) {
   const nn::ModelConfig config = standardConfig();
   const int64_t N = 4, D = 24, K = config.labels.numLabels();
   std::printf("training step: batch %ld x K=%ld x %ld^3, %d levels x %d iterations, "
-              "checkpoint_segment 10, %d threads, load %s\n",
+              "checkpoint_segment 10, fused kernels, %d threads, load %s\n",
               long(N), long(K), long(D), config.levels, config.iterations,
               torch::get_num_threads(), loadAverage().c_str());
   // The large convolution, and the step's own finest-level shape (smaller tensors can run faster:
@@ -259,6 +259,20 @@ int trainStep(int repeats, int conv_reps) {
     std::printf("  step %d%s: %.3f s (loss %.4f)\n", r, r == 0 ? " (warm-up)" : "", t, l.loss);
     if (r == 0) warm_up = t; else times.push_back(t);
   }
+  // The peer: the same step differentiating the operator-by-operator iteration
+  // (PrimalDualNetImpl::solve, checkpointed likewise) instead of the fused kernels.
+  std::vector<double> operator_times;
+  for (int r = 0; r <= repeats; ++r) {
+    const auto t0 = Clock::now();
+    optimizer.zero_grad();
+    auto& pd = *net->net();
+    const torch::Tensor logits = pd.logits(pd.solve(net->fuse(batch.sensors)).u[0]);
+    nn::internal::semanticLoss(logits, batch.ground_truth, config.labels.freeLabel(), 1.0).backward();
+    optimizer.step();
+    const double t = seconds(t0, Clock::now());
+    std::printf("  operator-path step %d%s: %.3f s\n", r, r == 0 ? " (warm-up)" : "", t);
+    if (r > 0) operator_times.push_back(t);
+  }
   // Forward once, backward twice that (input and weight gradients), plus the checkpointed
   // segments' recomputation: one more forward of the iterations.
   const NetFlops fwd = forwardFlops(N, D, D, D, K, config.levels, config.iterations);
@@ -273,6 +287,8 @@ int trainStep(int repeats, int conv_reps) {
               step.effectiveGflops(thr));
   std::printf("floor (conv FLOP / throughput)       %8.3f s\n", floor);
   std::printf("ratio step / floor                   %8.2fx\n", t / floor);
+  std::printf("operator-path step (median of %d)     %8.3f s   (%.2fx the floor, %.2fx the fused step)\n",
+              repeats, median(operator_times), median(operator_times) / floor, median(operator_times) / t);
   std::printf("peak RSS                             %8.2f GiB  (%.2f GiB before the first step)\n",
               peakRssGiB(), rss_before);
   std::printf("load average at the end: %s\n", loadAverage().c_str());

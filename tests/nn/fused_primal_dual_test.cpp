@@ -8,7 +8,9 @@
 #include <torch/torch.h>
 
 #include <cstdio>
+#include <ostream>
 #include <stdexcept>
+#include <string>
 #include <tuple>
 
 namespace semfuse::nn::internal {
@@ -18,6 +20,19 @@ struct Case {
   int64_t K, levels, d, h, w;
   bool exact;
 };
+
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << "K=" << c.K << " levels=" << c.levels << " " << c.d << "x" << c.h << "x" << c.w
+      << (c.exact ? " exact adjoint" : " reference");
+}
+
+/// "K12_L3_8x12x20_reference": readable ctest names (the default prints the struct's bytes,
+/// padding included, which changes from build to build).
+std::string caseName(const ::testing::TestParamInfo<Case>& info) {
+  const Case& c = info.param;
+  return "K" + std::to_string(c.K) + "_L" + std::to_string(c.levels) + "_" + std::to_string(c.d) + "x" +
+         std::to_string(c.h) + "x" + std::to_string(c.w) + (c.exact ? "_exact" : "_reference");
+}
 
 class FusedPrimalDualTest : public ::testing::TestWithParam<Case> {};
 
@@ -90,7 +105,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{12, 3, 8, 12, 20, false},  // the real K; rows of 20/10/5 voxels: tails
                       Case{12, 3, 8, 12, 20, true},   // exact adjoint
                       Case{5, 2, 6, 4, 14, false},    // other widths (3K = 15 → 16, K = 5 → 8)
-                      Case{3, 1, 5, 7, 9, false}));   // one level, odd sizes
+                      Case{3, 1, 5, 7, 9, false}),    // one level, odd sizes
+    caseName);
 
 /// Weights large enough that the projection and the clip act in many voxels (in trained models
 /// they do; at the initial N(0, 0.001²) neither would).
@@ -160,7 +176,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{12, 3, 8, 12, 20, false},  // the real K; rows of 20/10/5 voxels: tails
                       Case{12, 3, 8, 12, 20, true},   // exact adjoint
                       Case{5, 2, 6, 4, 14, false},    // other widths
-                      Case{3, 1, 5, 7, 9, false}));   // one level, odd sizes
+                      Case{3, 1, 5, 7, 9, false}),    // one level, odd sizes
+    caseName);
 
 // In float (training), the same comparison holds to the float iteration's own rounding.
 TEST(FusedSolve, FloatGradientsMatchTheOperators) {

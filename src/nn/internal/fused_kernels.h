@@ -118,6 +118,68 @@ void convRowDispatch(int64_t width, const T* in, const int64_t* off, int64_t str
   throw std::invalid_argument("fused primal-dual: output width " + std::to_string(width) + " is not supported");
 }
 
+/// The weight gradient of a 2×2×2 kernel over one row of `count` voxels: acc[d][i][o] +=
+/// Σ_x a[x][o] · b[x + shift_d][i] for the 8 taps d (a: NV vectors read per voxel, `a_stride`
+/// values apart; b: `cin` values per voxel; shift in values). For each tap and block of IB input
+/// channels the IB × NV accumulators stay in registers over the row: a matrix product with a
+/// huge inner dimension and a tiny output, which BLAS handles badly (it repacks the whole input
+/// for each tap).
+template <typename T, int NV>
+void weightGradientRow(const T* a, int64_t a_stride, const T* b, int64_t cin, const int64_t* shift, int64_t count,
+                       T* acc) {
+  using vec = typename Simd<T>::vec;
+  constexpr int lanes = Simd<T>::lanes;
+  constexpr int IB = NV <= 2 ? 8 : NV <= 3 ? 6 : NV <= 5 ? 4 : NV <= 8 ? 2 : 1;
+  constexpr int64_t width = NV * lanes;
+  for (int d = 0; d < 8; ++d) {
+    const T* bd = b + shift[d];
+    for (int64_t i0 = 0; i0 < cin; i0 += IB) {
+      const int ib = static_cast<int>(std::min<int64_t>(IB, cin - i0));
+      vec s[IB][NV];
+      for (int ii = 0; ii < IB; ++ii)
+        for (int v = 0; v < NV; ++v)
+          if (ii < ib) std::memcpy(&s[ii][v], acc + (d * cin + i0 + ii) * width + v * lanes, sizeof(vec));
+          else s[ii][v] = vec{};
+      for (int64_t x = 0; x < count; ++x) {
+        vec av[NV];
+        for (int v = 0; v < NV; ++v) std::memcpy(&av[v], a + x * a_stride + v * lanes, sizeof(vec));
+        const T* bx = bd + x * cin + i0;
+        if (ib == IB) {
+          for (int ii = 0; ii < IB; ++ii)
+            for (int v = 0; v < NV; ++v) s[ii][v] += bx[ii] * av[v];
+        } else {
+          for (int ii = 0; ii < ib; ++ii)
+            for (int v = 0; v < NV; ++v) s[ii][v] += bx[ii] * av[v];
+        }
+      }
+      for (int ii = 0; ii < ib; ++ii)
+        for (int v = 0; v < NV; ++v) std::memcpy(acc + (d * cin + i0 + ii) * width + v * lanes, &s[ii][v], sizeof(vec));
+    }
+  }
+}
+
+/// weightGradientRow for `width` values of a per voxel (a multiple of the lanes, ≤ kMaxWidth).
+template <typename T>
+void weightGradientRowDispatch(int64_t width, const T* a, int64_t a_stride, const T* b, int64_t cin,
+                               const int64_t* shift, int64_t count, T* acc) {
+  constexpr int lanes = Simd<T>::lanes;
+  switch (width / lanes) {
+#define SEMFUSE_CASE(n)                                                          \
+  case n:                                                                        \
+    if constexpr (n * lanes <= kMaxWidth)                                        \
+      return weightGradientRow<T, n>(a, a_stride, b, cin, shift, count, acc);    \
+    break;
+    SEMFUSE_CASE(1) SEMFUSE_CASE(2) SEMFUSE_CASE(3) SEMFUSE_CASE(4) SEMFUSE_CASE(5) SEMFUSE_CASE(6)
+    SEMFUSE_CASE(7) SEMFUSE_CASE(8) SEMFUSE_CASE(9) SEMFUSE_CASE(10) SEMFUSE_CASE(11) SEMFUSE_CASE(12)
+    SEMFUSE_CASE(13) SEMFUSE_CASE(14) SEMFUSE_CASE(15) SEMFUSE_CASE(16) SEMFUSE_CASE(17) SEMFUSE_CASE(18)
+    SEMFUSE_CASE(19) SEMFUSE_CASE(20) SEMFUSE_CASE(21) SEMFUSE_CASE(22) SEMFUSE_CASE(23) SEMFUSE_CASE(24)
+#undef SEMFUSE_CASE
+    default:
+      break;
+  }
+  throw std::invalid_argument("fused primal-dual: gradient width " + std::to_string(width) + " is not supported");
+}
+
 /// Packs a [C_out, C_in, 2, 2, 2] cross-correlation kernel for convGroup. forward: out(x) = Σ_d
 /// w[:, :, d] in(x + d), packed [d][C_in][C_out padded]. adjoint: out(x) = Σ_d w[:, :, d]ᵀ
 /// in(x − d), packed [d][C_out][C_in padded].

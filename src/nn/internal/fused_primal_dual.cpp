@@ -15,14 +15,14 @@ using fused::kMaxLabels;
 using fused::packKernel;
 using fused::roundUpToLanes;
 using fused::tapOffsets;
-using fused::threads;
 
 template <typename T>
 BasicFusedPrimalDual<T>::BasicFusedPrimalDual(const PrimalDualNetImpl& net, const std::vector<torch::Tensor>& f_tilde)
     : K_(net.options().num_labels()),
       exact_adjoint_(net.options().exact_adjoint()),
       sigma_(static_cast<T>(net.options().sigma())),
-      tau_(static_cast<T>(net.options().tau())) {
+      tau_(static_cast<T>(net.options().tau())),
+      threads_(fused::threads()) {
   const int64_t L = net.options().levels();
   if (static_cast<int64_t>(f_tilde.size()) != L)
     throw std::invalid_argument("FusedPrimalDual: expected " + std::to_string(L) + " encoded levels");
@@ -45,7 +45,7 @@ BasicFusedPrimalDual<T>::BasicFusedPrimalDual(const PrimalDualNetImpl& net, cons
     lv.sy = lv.ny + 2, lv.sx = lv.nx + 2;
     const size_t padded = static_cast<size_t>(lv.paddedVoxels());
     lv.u.assign(padded * K_, T(0));
-#pragma omp parallel for schedule(static) num_threads(threads())
+#pragma omp parallel for schedule(static) num_threads(threads_)
     for (int64_t z = 0; z < lv.nz; ++z)
       for (int64_t y = 0; y < lv.ny; ++y)
         std::fill_n(lv.u.begin() + lv.padded(z, y, 0) * K_, lv.nx * K_, T(1) / static_cast<T>(K_));
@@ -95,7 +95,7 @@ void BasicFusedPrimalDual<T>::coarseDualCoupling(int64_t l) {
   int64_t off[8];
   tapOffsets(c.sy, c.sx, K, false, off);
   const T* w = levels_[static_cast<size_t>(l)].w2.data();
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < c.nz; ++z)
     for (int64_t y = 0; y < c.ny; ++y) {
       T* dst = coupling_dual_.data() + (z * c.ny + y) * c.nx * width;
@@ -121,7 +121,7 @@ void BasicFusedPrimalDual<T>::dualStep(int64_t l) {
   }
   int64_t off[8];
   tapOffsets(lv.sy, lv.sx, K, false, off);
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < lv.nz; ++z)
     for (int64_t y = 0; y < lv.ny; ++y) {
       const T* u_bar = lv.u_bar.data() + lv.padded(z, y, 0) * K;
@@ -168,7 +168,7 @@ template <typename T>
 void BasicFusedPrimalDual<T>::blockSum(const Level& fine, const T* in, int64_t C, const Level& coarse,
                                        std::vector<T>& out) const {
   out.assign(static_cast<size_t>(coarse.paddedVoxels() * C), T(0));
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < coarse.nz; ++z)
     for (int64_t y = 0; y < coarse.ny; ++y)
       for (int64_t x = 0; x < coarse.nx; ++x) {
@@ -202,7 +202,7 @@ void BasicFusedPrimalDual<T>::coarsePrimalCoupling(int64_t l) {
   coupling_primal_.resize(static_cast<size_t>(grid->voxels() * width));
   int64_t off[8];
   tapOffsets(grid->sy, grid->sx, 3 * K, true, off);
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < grid->nz; ++z)
     for (int64_t y = 0; y < grid->ny; ++y) {
       T* dst = coupling_primal_.data() + (z * grid->ny + y) * grid->nx * width;
@@ -228,7 +228,7 @@ void BasicFusedPrimalDual<T>::primalStep(int64_t l) {
   const T tau = tau_;
   int64_t off[8];
   tapOffsets(lv.sy, lv.sx, 3 * K, true, off);
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < lv.nz; ++z)
     for (int64_t y = 0; y < lv.ny; ++y) {
       T* u = lv.u.data() + lv.padded(z, y, 0) * K;
@@ -267,7 +267,7 @@ torch::Tensor BasicFusedPrimalDual<T>::toTensor(const Level& lv, const std::vect
                                                 bool padded) const {
   torch::Tensor t = torch::empty({1, lv.nz, lv.ny, lv.nx, channels}, c10::CppTypeToScalarType<T>::value);
   T* dst = t.data_ptr<T>();
-#pragma omp parallel for schedule(static) num_threads(threads())
+#pragma omp parallel for schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < lv.nz; ++z)
     for (int64_t y = 0; y < lv.ny; ++y) {
       const int64_t src = padded ? lv.padded(z, y, 0) : (z * lv.ny + y) * lv.nx;

@@ -18,6 +18,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -37,6 +38,10 @@ class BasicFusedPrimalDual {
 
   /// Whether the kernels cover K labels (K ≤ 32; larger label sets use PrimalDualNetImpl).
   static bool supports(int64_t num_labels);
+
+  /// Threads of every step's kernels (default: LibTorch's intra-op count). A batch solved
+  /// element by element in parallel gives each element's solver one.
+  void setThreads(int threads) { threads_ = std::max(1, threads); }
 
   /// One multi-level iteration (PrimalDualNetImpl::iterate).
   void iterate();
@@ -93,8 +98,8 @@ class BasicFusedPrimalDual {
   /// gradient accumulators.
   struct Adjoint {
     std::vector<T> u, u_bar, m, lambda;
-    std::vector<T> f;   // unpadded, K per voxel
-    torch::Tensor w1, w2;  // [8, 3K, K]: tap, output channel, input channel
+    std::vector<T> f;       // unpadded, K per voxel
+    std::vector<T> w1, w2;  // [8][K][3K padded]: tap, input channel, output channel
   };
 
   void dualStep(int64_t l);
@@ -109,7 +114,8 @@ class BasicFusedPrimalDual {
   void blockSum(const Level& fine, const T* in, int64_t C, const Level& coarse, std::vector<T>& out) const;
   torch::Tensor toTensor(const Level& lv, const std::vector<T>& data, int64_t channels, bool padded) const;
 
-  Snapshot snapshot() const;
+  /// Copies the current variables into `s` (reusing its buffers).
+  void snapshot(Snapshot& s) const;
   void reverseIterate(const Snapshot& before, const Snapshot& after, const Tape& tape);
   void reversePrimalStep(int64_t l, const Snapshot& after);
   void reverseDualStep(int64_t l, const Snapshot& before, const Snapshot& after, const Tape& tape);
@@ -117,9 +123,9 @@ class BasicFusedPrimalDual {
   /// the packed kernel w (forward: K → 3K, adjoint: 3K → K) over `grid`'s interior.
   void convolveAdd(const Level& grid, const T* in, int64_t cin, const std::vector<T>& w, int64_t cout,
                    bool adjoint, T* dst) const;
-  /// acc[d][o][i] += Σ_p a[p][o] · b[p + d][i] over `grid`'s padded voxels p (a: 3K, b: K values
-  /// per voxel; a is zero outside the interior): the weight gradient of a 2×2×2 kernel.
-  void weightGradient(const Level& grid, const T* a, const T* b, torch::Tensor& acc) const;
+  /// acc[d][i][o] += Σ_x a[x][o] · b[x + d][i] over `grid`'s interior voxels x (a: 3K, b: K values
+  /// per voxel, padded): the weight gradient of a 2×2×2 kernel.
+  void weightGradient(const Level& grid, const T* a, const T* b, std::vector<T>& acc) const;
 
   int64_t K_;
   bool exact_adjoint_;
@@ -127,9 +133,16 @@ class BasicFusedPrimalDual {
   std::vector<Level> levels_;
   std::vector<T> coupling_dual_, coupling_primal_;  // scratch, see the coupling functions
   std::vector<T> block_sum_;                        // exact adjoint: Upᵀ m, padded
-  Tape* tape_ = nullptr;                            // recorded by dualStep when set
-  std::vector<Adjoint> adjoint_;                    // the reverse pass's state
-  std::vector<T> scratch_k_, scratch_3k_, coarse_k_, coarse_3k_;  // reverse-pass scratch
+  int threads_;
+  Tape* tape_ = nullptr;  // recorded by dualStep when set
+  /// The reverse pass's buffers: its recomputed segment, adjoints and scratch.
+  struct Workspace {
+    std::vector<Snapshot> states;
+    std::vector<Tape> tapes;
+    std::vector<Adjoint> adjoint;
+    std::vector<T> scratch_k, scratch_3k, coarse_k, coarse_3k;
+  };
+  Workspace ws_;
 };
 
 /// The float solver that reconstruct runs.

@@ -20,7 +20,6 @@ namespace semfuse::nn::internal {
 using fused::convRowDispatch;
 using fused::roundUpToLanes;
 using fused::tapOffsets;
-using fused::threads;
 
 namespace {
 
@@ -49,13 +48,15 @@ std::vector<torch::Tensor> BasicFusedPrimalDual<T>::run(int64_t iterations, int6
 }
 
 template <typename T>
-typename BasicFusedPrimalDual<T>::Snapshot BasicFusedPrimalDual<T>::snapshot() const {
-  Snapshot s(levels_.size());
+void BasicFusedPrimalDual<T>::snapshot(Snapshot& s) const {
+  s.resize(levels_.size());
   for (size_t l = 0; l < levels_.size(); ++l) {
     const Level& lv = levels_[l];
-    s[l] = Variables{lv.u, lv.u_bar, lv.m, lv.lambda};
+    s[l].u.assign(lv.u.begin(), lv.u.end());
+    s[l].u_bar.assign(lv.u_bar.begin(), lv.u_bar.end());
+    s[l].m.assign(lv.m.begin(), lv.m.end());
+    s[l].lambda.assign(lv.lambda.begin(), lv.lambda.end());
   }
-  return s;
 }
 
 template <typename T>
@@ -64,7 +65,7 @@ void BasicFusedPrimalDual<T>::convolveAdd(const Level& grid, const T* in, int64_
   const int64_t width = roundUpToLanes<T>(cout);
   int64_t off[8];
   tapOffsets(grid.sy, grid.sx, cin, adjoint, off);
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < grid.nz; ++z)
     for (int64_t y = 0; y < grid.ny; ++y) {
       T* row = dst + grid.padded(z, y, 0) * cout;
@@ -78,14 +79,20 @@ void BasicFusedPrimalDual<T>::convolveAdd(const Level& grid, const T* in, int64_
 }
 
 template <typename T>
-void BasicFusedPrimalDual<T>::weightGradient(const Level& grid, const T* a, const T* b, torch::Tensor& acc) const {
-  // One matrix product per tap over the padded voxels from the first interior voxel to the last:
-  // the halo rows of `a` are zero, and p + d stays inside the padded buffer.
-  const int64_t K = K_, first = grid.padded(0, 0, 0), count = grid.padded(grid.nz - 1, grid.ny - 1, grid.nx - 1) + 1 - first;
-  const torch::Tensor A = wrap(a + first * 3 * K, {count, 3 * K});
-  for (int64_t d = 0; d < 8; ++d) {
-    const int64_t shift = ((d >> 2) * grid.sy + ((d >> 1) & 1)) * grid.sx + (d & 1);
-    acc[d].addmm_(A.t(), wrap(b + (first + shift) * K, {count, K}));
+void BasicFusedPrimalDual<T>::weightGradient(const Level& grid, const T* a, const T* b, std::vector<T>& acc) const {
+  const int64_t K = K_, width = roundUpToLanes<T>(3 * K);
+  int64_t shift[8];
+  tapOffsets(grid.sy, grid.sx, K, false, shift);
+#pragma omp parallel num_threads(threads_)
+  {
+    std::vector<T> mine(acc.size(), T(0));
+#pragma omp for collapse(2) schedule(static)
+    for (int64_t z = 0; z < grid.nz; ++z)
+      for (int64_t y = 0; y < grid.ny; ++y)
+        fused::weightGradientRowDispatch<T>(width, a + grid.padded(z, y, 0) * 3 * K, 3 * K,
+                                            b + grid.padded(z, y, 0) * K, K, shift, grid.nx, mine.data());
+#pragma omp critical
+    for (size_t i = 0; i < acc.size(); ++i) acc[i] += mine[i];
   }
 }
 
@@ -93,13 +100,13 @@ template <typename T>
 void BasicFusedPrimalDual<T>::reversePrimalStep(int64_t l, const Snapshot& after) {
   // Forward: pre = u − τ(f̃ + λ + W1ᵀm + cross), u' = clip₀¹(pre), ū' = 2u' − u.
   const Level& lv = levels_[static_cast<size_t>(l)];
-  Adjoint& a = adjoint_[static_cast<size_t>(l)];
+  Adjoint& a = ws_.adjoint[static_cast<size_t>(l)];
   const int64_t K = K_, L = static_cast<int64_t>(levels_.size());
   const T tau = tau_;
   const std::vector<T>& u_after = after[static_cast<size_t>(l)].u;
-  std::vector<T>& g_div = scratch_k_;  // adjoint of the divergence term W1ᵀm + cross, padded
+  std::vector<T>& g_div = ws_.scratch_k;  // adjoint of the divergence term W1ᵀm + cross, padded
   g_div.assign(static_cast<size_t>(lv.paddedVoxels() * K), T(0));
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < lv.nz; ++z)
     for (int64_t y = 0; y < lv.ny; ++y)
       for (int64_t x = 0; x < lv.nx; ++x) {
@@ -123,22 +130,22 @@ void BasicFusedPrimalDual<T>::reversePrimalStep(int64_t l, const Snapshot& after
   if (!exact_adjoint_ && l + 1 < L) {
     // cross = Up(W2_lᵀ m_{l+1}): on level l+1's grid with Upᵀ of the adjoint.
     const Level& c = levels_[static_cast<size_t>(l + 1)];
-    blockSum(lv, g_div.data(), K, c, coarse_k_);
-    convolveAdd(c, coarse_k_.data(), K, lv.w2, 3 * K, false, adjoint_[static_cast<size_t>(l + 1)].m.data());
-    weightGradient(c, after[static_cast<size_t>(l + 1)].m.data(), coarse_k_.data(), a.w2);
+    blockSum(lv, g_div.data(), K, c, ws_.coarse_k);
+    convolveAdd(c, ws_.coarse_k.data(), K, lv.w2, 3 * K, false, ws_.adjoint[static_cast<size_t>(l + 1)].m.data());
+    weightGradient(c, after[static_cast<size_t>(l + 1)].m.data(), ws_.coarse_k.data(), a.w2);
   }
   if (exact_adjoint_ && l > 0) {
     // cross = W2_{l−1}ᵀ S, S = Upᵀ m_{l−1} on this level's grid; the adjoint of S goes back up
     // to each of its 2×2×2 finer voxels.
     const Level& fine = levels_[static_cast<size_t>(l - 1)];
     const Level& w_level = fine;
-    blockSum(fine, after[static_cast<size_t>(l - 1)].m.data(), 3 * K, lv, coarse_3k_);
-    weightGradient(lv, coarse_3k_.data(), g_div.data(), adjoint_[static_cast<size_t>(l - 1)].w2);
+    blockSum(fine, after[static_cast<size_t>(l - 1)].m.data(), 3 * K, lv, ws_.coarse_3k);
+    weightGradient(lv, ws_.coarse_3k.data(), g_div.data(), ws_.adjoint[static_cast<size_t>(l - 1)].w2);
     const int64_t width = roundUpToLanes<T>(3 * K);
-    T* g_m_fine = adjoint_[static_cast<size_t>(l - 1)].m.data();
+    T* g_m_fine = ws_.adjoint[static_cast<size_t>(l - 1)].m.data();
     int64_t off[8];
     tapOffsets(lv.sy, lv.sx, K, false, off);
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
     for (int64_t z = 0; z < lv.nz; ++z)
       for (int64_t y = 0; y < lv.ny; ++y) {
         auto spread = [&](int64_t x0, const T* acc, int n) {
@@ -162,14 +169,14 @@ void BasicFusedPrimalDual<T>::reverseDualStep(int64_t l, const Snapshot& before,
   // Forward: v = m + σ(W1 ū + Up(W2 ū_{l+1})), m' = Π(v) = v·s, s = 1/max(‖v‖, 1) per label;
   // λ' = λ + σ(Σ_k ū_k − 1).
   const Level& lv = levels_[static_cast<size_t>(l)];
-  Adjoint& a = adjoint_[static_cast<size_t>(l)];
+  Adjoint& a = ws_.adjoint[static_cast<size_t>(l)];
   const int64_t K = K_, L = static_cast<int64_t>(levels_.size());
   const T sigma = sigma_;
   const std::vector<T>& m_after = after[static_cast<size_t>(l)].m;
   const std::vector<T>& factor = tape[static_cast<size_t>(l)];
-  std::vector<T>& g_v = scratch_3k_;  // σ × the adjoint of v, padded
+  std::vector<T>& g_v = ws_.scratch_3k;  // σ × the adjoint of v, padded
   g_v.assign(static_cast<size_t>(lv.paddedVoxels() * 3 * K), T(0));
-#pragma omp parallel for collapse(2) schedule(static) num_threads(threads())
+#pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
   for (int64_t z = 0; z < lv.nz; ++z)
     for (int64_t y = 0; y < lv.ny; ++y)
       for (int64_t x = 0; x < lv.nx; ++x) {
@@ -196,9 +203,9 @@ void BasicFusedPrimalDual<T>::reverseDualStep(int64_t l, const Snapshot& before,
     // step, the exact adjoint mode before it.
     const Level& c = levels_[static_cast<size_t>(l + 1)];
     const Snapshot& read = exact_adjoint_ ? before : after;
-    blockSum(lv, g_v.data(), 3 * K, c, coarse_3k_);
-    convolveAdd(c, coarse_3k_.data(), 3 * K, lv.w2t, K, true, adjoint_[static_cast<size_t>(l + 1)].u_bar.data());
-    weightGradient(c, coarse_3k_.data(), read[static_cast<size_t>(l + 1)].u_bar.data(), a.w2);
+    blockSum(lv, g_v.data(), 3 * K, c, ws_.coarse_3k);
+    convolveAdd(c, ws_.coarse_3k.data(), 3 * K, lv.w2t, K, true, ws_.adjoint[static_cast<size_t>(l + 1)].u_bar.data());
+    weightGradient(c, ws_.coarse_3k.data(), read[static_cast<size_t>(l + 1)].u_bar.data(), a.w2);
   }
 }
 
@@ -230,18 +237,28 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
       grad_u0.size(3) != finest.ny || grad_u0.size(4) != finest.nx)
     throw std::invalid_argument("FusedPrimalDual::backward: the gradient must match u0's shape");
   const auto dtype = c10::CppTypeToScalarType<T>::value;
-  adjoint_.assign(static_cast<size_t>(L), Adjoint{});
+  // The buffers (~50 MB for a 24³ training crop) persist per thread from one solver to the
+  // next: fresh ones would be page-faulted in again on every training step.
+  static thread_local Workspace cache;
+  std::swap(ws_, cache);
+  struct Return {
+    Workspace& a;
+    Workspace& b;
+    ~Return() { std::swap(a, b); }
+  } give_back{ws_, cache};
+  ws_.adjoint.resize(static_cast<size_t>(L));
   for (int64_t l = 0; l < L; ++l) {
     const Level& lv = levels_[static_cast<size_t>(l)];
-    Adjoint& a = adjoint_[static_cast<size_t>(l)];
+    Adjoint& a = ws_.adjoint[static_cast<size_t>(l)];
     const size_t padded = static_cast<size_t>(lv.paddedVoxels());
     a.u.assign(padded * K, T(0));
     a.u_bar.assign(padded * K, T(0));
     a.m.assign(padded * 3 * K, T(0));
     a.lambda.assign(static_cast<size_t>(lv.voxels()), T(0));
     a.f.assign(static_cast<size_t>(lv.voxels() * K), T(0));
-    a.w1 = torch::zeros({8, 3 * K, K}, dtype);
-    if (!lv.w2.empty()) a.w2 = torch::zeros({8, 3 * K, K}, dtype);
+    const size_t kernel = static_cast<size_t>(8 * K * roundUpToLanes<T>(3 * K));
+    a.w1.assign(kernel, T(0));
+    if (!lv.w2.empty()) a.w2.assign(kernel, T(0));
   }
   {
     const torch::Tensor g = grad_u0.detach().to(torch::kCPU, dtype).permute({0, 2, 3, 4, 1}).contiguous();
@@ -249,7 +266,7 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
     for (int64_t z = 0; z < finest.nz; ++z)
       for (int64_t y = 0; y < finest.ny; ++y)
         std::copy_n(src + (z * finest.ny + y) * finest.nx * K, finest.nx * K,
-                    adjoint_[0].u.begin() + finest.padded(z, y, 0) * K);
+                    ws_.adjoint[0].u.begin() + finest.padded(z, y, 0) * K);
   }
 
   for (int64_t s = segments - 1; s >= 0; --s) {
@@ -262,39 +279,46 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
         std::copy_n(src, v->size(), v->begin());
         src += v->size();
       }
-    std::vector<Snapshot> states{snapshot()};
-    std::vector<Tape> tapes(static_cast<size_t>(n), Tape(static_cast<size_t>(L)));
+    // (The buffers are reused from segment to segment: fresh ones would page-fault in again.)
+    ws_.states.resize(static_cast<size_t>(n + 1));
+    ws_.tapes.resize(static_cast<size_t>(n), Tape(static_cast<size_t>(L)));
+    snapshot(ws_.states[0]);
     for (int64_t j = 0; j < n; ++j) {
-      tape_ = &tapes[static_cast<size_t>(j)];
+      tape_ = &ws_.tapes[static_cast<size_t>(j)];
       iterate();
-      states.push_back(snapshot());
+      snapshot(ws_.states[static_cast<size_t>(j + 1)]);
     }
     tape_ = nullptr;
     for (int64_t j = n - 1; j >= 0; --j)
-      reverseIterate(states[static_cast<size_t>(j)], states[static_cast<size_t>(j + 1)], tapes[static_cast<size_t>(j)]);
+      reverseIterate(ws_.states[static_cast<size_t>(j)], ws_.states[static_cast<size_t>(j + 1)], ws_.tapes[static_cast<size_t>(j)]);
   }
 
   Gradients out;
   for (int64_t l = 0; l < L; ++l) {
     const Level& lv = levels_[static_cast<size_t>(l)];
-    const Adjoint& a = adjoint_[static_cast<size_t>(l)];
+    const Adjoint& a = ws_.adjoint[static_cast<size_t>(l)];
     out.f_tilde.push_back(wrap(a.f.data(), {1, lv.nz, lv.ny, lv.nx, K}).permute({0, 4, 1, 2, 3}).contiguous());
-    // [8, 3K, K] → [3K, K, 2, 2, 2] (tap d = (dz, dy, dx), dx fastest, as the kernel's last dims).
-    auto kernel = [&](const torch::Tensor& t) { return t.permute({1, 2, 0}).reshape({3 * K, K, 2, 2, 2}).contiguous(); };
+    // [8][K][3K padded] → [3K, K, 2, 2, 2] (tap d = (dz, dy, dx), dx fastest, as the kernel's last dims).
+    auto kernel = [&](const std::vector<T>& g) {
+      return wrap(g.data(), {8, K, roundUpToLanes<T>(3 * K)})
+          .slice(2, 0, 3 * K)
+          .permute({2, 1, 0})
+          .reshape({3 * K, K, 2, 2, 2})
+          .contiguous();
+    };
     out.w1.push_back(kernel(a.w1));
-    out.w2.push_back(a.w2.defined() ? kernel(a.w2) : torch::Tensor());
+    out.w2.push_back(a.w2.empty() ? torch::Tensor() : kernel(a.w2));
   }
-  adjoint_.clear();
   return out;
 }
 
 // Every member defined here (the header declares the class's explicit instantiations extern).
 #define SEMFUSE_INSTANTIATE(T)                                                                           \
   template std::vector<torch::Tensor> BasicFusedPrimalDual<T>::run(int64_t, int64_t);                   \
-  template BasicFusedPrimalDual<T>::Snapshot BasicFusedPrimalDual<T>::snapshot() const;                 \
+  template void BasicFusedPrimalDual<T>::snapshot(Snapshot&) const;                                     \
   template void BasicFusedPrimalDual<T>::convolveAdd(const Level&, const T*, int64_t, const std::vector<T>&, \
                                                      int64_t, bool, T*) const;                           \
-  template void BasicFusedPrimalDual<T>::weightGradient(const Level&, const T*, const T*, torch::Tensor&) const; \
+  template void BasicFusedPrimalDual<T>::weightGradient(const Level&, const T*, const T*, std::vector<T>&) const; \
   template void BasicFusedPrimalDual<T>::reversePrimalStep(int64_t, const Snapshot&);                   \
   template void BasicFusedPrimalDual<T>::reverseDualStep(int64_t, const Snapshot&, const Snapshot&, const Tape&); \
   template void BasicFusedPrimalDual<T>::reverseIterate(const Snapshot&, const Snapshot&, const Tape&);  \

@@ -1,8 +1,11 @@
 #include "nn/internal/fused_solve.h"
 
+#include "nn/internal/fused_kernels.h"
 #include "nn/internal/fused_primal_dual.h"
 #include "nn/internal/primal_dual_net.h"
 
+#include <algorithm>
+#include <exception>
 #include <stdexcept>
 
 namespace semfuse::nn::internal {
@@ -12,6 +15,31 @@ namespace {
 /// kept in saved_data as a tensor list (batch-element major), the only state backward needs
 /// besides f̃ (to recompute) and the module (its packed weights).
 struct FusedSolve : public torch::autograd::Function<FusedSolve> {
+  /// body(b, solver) for each batch element b, each with its own solver. Several elements run
+  /// in parallel, one thread each: a training crop (24³) is too small for its steps to split
+  /// well across threads (each step is a parallel region: ~40 per iteration).
+  template <typename T, typename Body>
+  static void forEachElement(PrimalDualNetImpl& net, const std::vector<torch::Tensor>& f_tilde, Body body) {
+    const int64_t N = f_tilde[0].size(0);
+    const int workers = static_cast<int>(std::min<int64_t>(N, fused::threads()));
+    std::vector<std::exception_ptr> errors(static_cast<size_t>(N));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(workers) if (workers > 1)
+    for (int64_t b = 0; b < N; ++b) {
+      try {
+        torch::NoGradGuard no_grad;  // grad mode is thread-local: the pool's threads start with it on
+        std::vector<torch::Tensor> element;
+        for (const auto& t : f_tilde) element.push_back(t.detach().slice(0, b, b + 1));
+        BasicFusedPrimalDual<T> solver(net, element);
+        if (workers > 1) solver.setThreads(1);
+        body(b, solver);
+      } catch (...) {
+        errors[static_cast<size_t>(b)] = std::current_exception();
+      }
+    }
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
+  }
+
   template <typename T>
   static torch::Tensor run(torch::autograd::AutogradContext* ctx, PrimalDualNetImpl& net,
                            const std::vector<torch::Tensor>& f_tilde, bool record) {
@@ -19,20 +47,20 @@ struct FusedSolve : public torch::autograd::Function<FusedSolve> {
     const int64_t segment = std::max<int64_t>(1, net.options().checkpoint_segment() > 0
                                                      ? net.options().checkpoint_segment()
                                                      : iterations);
-    std::vector<torch::Tensor> u0, checkpoints;
-    for (int64_t b = 0; b < N; ++b) {
-      std::vector<torch::Tensor> element;
-      for (const auto& t : f_tilde) element.push_back(t.slice(0, b, b + 1));
-      BasicFusedPrimalDual<T> solver(net, element);
+    std::vector<torch::Tensor> u0(static_cast<size_t>(N));
+    std::vector<std::vector<torch::Tensor>> checkpoints(static_cast<size_t>(N));
+    forEachElement<T>(net, f_tilde, [&](int64_t b, BasicFusedPrimalDual<T>& solver) {
       if (record) {
-        for (auto& c : solver.run(iterations, segment)) checkpoints.push_back(std::move(c));
+        checkpoints[static_cast<size_t>(b)] = solver.run(iterations, segment);
       } else {
         for (int64_t i = 0; i < iterations; ++i) solver.iterate();
       }
-      u0.push_back(solver.finestPrimal());
-    }
+      u0[static_cast<size_t>(b)] = solver.finestPrimal();
+    });
     if (record) {
-      ctx->saved_data["checkpoints"] = checkpoints;
+      std::vector<torch::Tensor> all;
+      for (auto& c : checkpoints) all.insert(all.end(), c.begin(), c.end());
+      ctx->saved_data["checkpoints"] = all;
       ctx->saved_data["segment"] = segment;
     }
     return N == 1 ? u0[0] : torch::cat(u0);
@@ -58,24 +86,24 @@ struct FusedSolve : public torch::autograd::Function<FusedSolve> {
     const std::vector<torch::Tensor> f_tilde = ctx->get_saved_variables();
     const std::vector<torch::Tensor> checkpoints = ctx->saved_data["checkpoints"].toTensorVector();
     const int64_t N = f_tilde[0].size(0), per_element = static_cast<int64_t>(checkpoints.size()) / std::max<int64_t>(N, 1);
-    std::vector<std::vector<torch::Tensor>> g_f(static_cast<size_t>(L));
-    std::vector<torch::Tensor> g_w1(static_cast<size_t>(L)), g_w2(static_cast<size_t>(L));
-    for (int64_t b = 0; b < N; ++b) {
-      std::vector<torch::Tensor> element;
-      for (const auto& t : f_tilde) element.push_back(t.detach().slice(0, b, b + 1));
-      BasicFusedPrimalDual<T> solver(net, element);
+    std::vector<typename BasicFusedPrimalDual<T>::Gradients> g(static_cast<size_t>(N));
+    forEachElement<T>(net, f_tilde, [&](int64_t b, BasicFusedPrimalDual<T>& solver) {
       const std::vector<torch::Tensor> mine(checkpoints.begin() + b * per_element,
                                             checkpoints.begin() + (b + 1) * per_element);
-      auto g = solver.backward(mine, iterations, segment, grad.slice(0, b, b + 1));
+      g[static_cast<size_t>(b)] = solver.backward(mine, iterations, segment, grad.slice(0, b, b + 1));
+    });
+    std::vector<std::vector<torch::Tensor>> g_f(static_cast<size_t>(L));
+    std::vector<torch::Tensor> g_w1(static_cast<size_t>(L)), g_w2(static_cast<size_t>(L));
+    auto add = [](torch::Tensor& sum, const torch::Tensor& v) {
+      if (v.defined()) sum = sum.defined() ? sum + v : v;
+    };
+    for (int64_t b = 0; b < N; ++b)
       for (int64_t l = 0; l < L; ++l) {
-        g_f[static_cast<size_t>(l)].push_back(g.f_tilde[static_cast<size_t>(l)]);
-        auto add = [](torch::Tensor& sum, const torch::Tensor& v) {
-          if (v.defined()) sum = sum.defined() ? sum + v : v;
-        };
-        add(g_w1[static_cast<size_t>(l)], g.w1[static_cast<size_t>(l)]);
-        add(g_w2[static_cast<size_t>(l)], g.w2[static_cast<size_t>(l)]);
+        const auto& e = g[static_cast<size_t>(b)];
+        g_f[static_cast<size_t>(l)].push_back(e.f_tilde[static_cast<size_t>(l)]);
+        add(g_w1[static_cast<size_t>(l)], e.w1[static_cast<size_t>(l)]);
+        add(g_w2[static_cast<size_t>(l)], e.w2[static_cast<size_t>(l)]);
       }
-    }
     // None for (net, record), then f̃ per level and the parameters in input order.
     torch::autograd::variable_list result{torch::Tensor(), torch::Tensor()};
     for (int64_t l = 0; l < L; ++l) result.push_back(torch::cat(g_f[static_cast<size_t>(l)]));
