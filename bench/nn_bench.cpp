@@ -231,14 +231,9 @@ int trainStep(int repeats, int conv_reps) {
   const nn::ModelConfig config = standardConfig();
   const int64_t N = 4, D = 24, K = config.labels.numLabels();
   std::printf("training step: batch %ld x K=%ld x %ld^3, %d levels x %d iterations, "
-              "checkpoint_segment 10, fused kernels, %d threads, load %s\n",
+              "checkpoint_segment 10, %d threads, load %s\n",
               long(N), long(K), long(D), config.levels, config.iterations,
               torch::get_num_threads(), loadAverage().c_str());
-  // The large convolution, and the step's own finest-level shape (smaller tensors can run faster:
-  // they stay in cache and below the allocator's mmap threshold); the floor takes the faster.
-  const ConvThroughput large = measureThroughput(K, conv_reps, 4, 48);
-  const ConvThroughput thr = fastest(large, measureThroughput(K, conv_reps, N, D));
-
   torch::manual_seed(0);
   nn::internal::SemanticFusionNet net(config);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-3));
@@ -250,45 +245,58 @@ int trainStep(int repeats, int conv_reps) {
   batch.ground_truth = torch::randint(K, {N, D, D, D}, torch::kLong);
   const double rss_before = peakRssGiB();
 
-  std::vector<double> times;
-  double warm_up = 0;
-  for (int r = 0; r <= repeats; ++r) {
-    const auto t0 = Clock::now();
-    const nn::StepLosses l = nn::internal::trainingStep(*net, optimizer, {batch}, 1.0);
-    const double t = seconds(t0, Clock::now());
-    std::printf("  step %d%s: %.3f s (loss %.4f)\n", r, r == 0 ? " (warm-up)" : "", t, l.loss);
-    if (r == 0) warm_up = t; else times.push_back(t);
-  }
+  // What semfuse train runs: the fused kernels with their hand-written reverse pass.
+  auto fused_step = [&] { return nn::internal::trainingStep(*net, optimizer, {batch}, 1.0).loss; };
   // The peer: the same step differentiating the operator-by-operator iteration
-  // (PrimalDualNetImpl::solve, checkpointed likewise) instead of the fused kernels.
-  std::vector<double> operator_times;
-  for (int r = 0; r <= repeats; ++r) {
-    const auto t0 = Clock::now();
+  // (PrimalDualNetImpl::solve, checkpointed likewise).
+  auto operator_step = [&] {
     optimizer.zero_grad();
     auto& pd = *net->net();
     const torch::Tensor logits = pd.logits(pd.solve(net->fuse(batch.sensors)).u[0]);
-    nn::internal::semanticLoss(logits, batch.ground_truth, config.labels.freeLabel(), 1.0).backward();
+    const torch::Tensor loss = nn::internal::semanticLoss(logits, batch.ground_truth, config.labels.freeLabel(), 1.0);
+    loss.backward();
     optimizer.step();
-    const double t = seconds(t0, Clock::now());
-    std::printf("  operator-path step %d%s: %.3f s\n", r, r == 0 ? " (warm-up)" : "", t);
-    if (r > 0) operator_times.push_back(t);
-  }
+    return loss.item<double>();
+  };
+  auto timed = [](const auto& step) {
+    const auto t0 = Clock::now();
+    step();
+    return seconds(t0, Clock::now());
+  };
   // Forward once, backward twice that (input and weight gradients), plus the checkpointed
   // segments' recomputation: one more forward of the iterations.
   const NetFlops fwd = forwardFlops(N, D, D, D, K, config.levels, config.iterations);
   NetFlops step;
   step.enc5 = 3 * fwd.enc5;
   step.reg2 = 4 * fwd.reg2;
-  const double t = median(times), floor = step.floorSeconds(thr);
-  std::printf("step (median of %d after the warm-up)  %8.3f s   (warm-up %.3f s)\n", repeats, t, warm_up);
+
+  // Rounds of floor, fused step and operator step back to back, each ratio taken within its
+  // round: the machine's speed drifts (a shared VM host) more than the figures differ.
+  std::printf("  warm-up: fused %.3f s, operators %.3f s\n", timed(fused_step), timed(operator_step));
+  std::vector<double> fused, operators, floors, fused_ratio, operator_ratio;
+  for (int r = 0; r < repeats; ++r) {
+    // The large convolution, and the step's own finest-level shape (smaller tensors can run
+    // faster: they stay in cache and below the allocator's mmap threshold); the floor takes the
+    // faster per kernel.
+    const ConvThroughput thr = fastest(measureThroughput(K, conv_reps, 4, 48), measureThroughput(K, conv_reps, N, D));
+    floors.push_back(step.floorSeconds(thr));
+    fused.push_back(timed(fused_step));
+    operators.push_back(timed(operator_step));
+    fused_ratio.push_back(fused.back() / floors.back());
+    operator_ratio.push_back(operators.back() / floors.back());
+    std::printf("  round %d: floor %.3f s (%.1f GFLOP/s weighted), fused %.3f s (%.2fx), operators %.3f s (%.2fx)\n",
+                r + 1, floors.back(), step.effectiveGflops(thr), fused.back(), fused_ratio.back(), operators.back(),
+                operator_ratio.back());
+  }
   std::printf("conv FLOP per step                   %8.1f GFLOP  (5^3: %.1f, 2^3: %.1f)\n",
               step.total() / 1e9, step.enc5 / 1e9, step.reg2 / 1e9);
-  std::printf("measured conv3d throughput           %8.1f GFLOP/s (weighted over the step's convs)\n",
-              step.effectiveGflops(thr));
-  std::printf("floor (conv FLOP / throughput)       %8.3f s\n", floor);
-  std::printf("ratio step / floor                   %8.2fx\n", t / floor);
-  std::printf("operator-path step (median of %d)     %8.3f s   (%.2fx the floor, %.2fx the fused step)\n",
-              repeats, median(operator_times), median(operator_times) / floor, median(operator_times) / t);
+  std::printf("medians of %d rounds:\n", repeats);
+  std::printf("floor (conv FLOP / throughput)       %8.3f s\n", median(floors));
+  std::printf("fused step                           %8.3f s\n", median(fused));
+  std::printf("operator-path step                   %8.3f s   (%.2fx the fused step)\n", median(operators),
+              median(operators) / median(fused));
+  std::printf("ratio fused step / floor             %8.2fx\n", median(fused_ratio));
+  std::printf("ratio operator step / floor          %8.2fx\n", median(operator_ratio));
   std::printf("peak RSS                             %8.2f GiB  (%.2f GiB before the first step)\n",
               peakRssGiB(), rss_before);
   std::printf("load average at the end: %s\n", loadAverage().c_str());

@@ -13,7 +13,7 @@ namespace semfuse::nn::internal {
 using fused::convRowDispatch;
 using fused::kMaxLabels;
 using fused::packKernel;
-using fused::roundUpToLanes;
+using fused::packedWidth;
 using fused::tapOffsets;
 
 template <typename T>
@@ -90,7 +90,7 @@ void BasicFusedPrimalDual<T>::iterate() {
 template <typename T>
 void BasicFusedPrimalDual<T>::coarseDualCoupling(int64_t l) {
   const Level& c = levels_[static_cast<size_t>(l + 1)];
-  const int64_t K = K_, width = roundUpToLanes<T>(3 * K);
+  const int64_t K = K_, width = packedWidth<T>(3 * K);
   coupling_dual_.resize(static_cast<size_t>(c.voxels() * width));
   int64_t off[8];
   tapOffsets(c.sy, c.sx, K, false, off);
@@ -111,7 +111,7 @@ void BasicFusedPrimalDual<T>::dualStep(int64_t l) {
   Level& lv = levels_[static_cast<size_t>(l)];
   const bool coupled = l + 1 < static_cast<int64_t>(levels_.size());
   if (coupled) coarseDualCoupling(l);
-  const int64_t K = K_, width = roundUpToLanes<T>(3 * K);
+  const int64_t K = K_, width = packedWidth<T>(3 * K);
   const int64_t cny = lv.ny / 2, cnx = lv.nx / 2;
   const T sigma = sigma_;
   T* recorded = nullptr;  // the projection factors, for the reverse pass
@@ -182,7 +182,7 @@ void BasicFusedPrimalDual<T>::blockSum(const Level& fine, const T* in, int64_t C
 
 template <typename T>
 void BasicFusedPrimalDual<T>::coarsePrimalCoupling(int64_t l) {
-  const int64_t K = K_, width = roundUpToLanes<T>(K);
+  const int64_t K = K_, width = packedWidth<T>(K);
   const Level* grid = nullptr;  // where the coupling is computed
   const T* input = nullptr;
   const T* w = nullptr;
@@ -223,7 +223,7 @@ void BasicFusedPrimalDual<T>::primalStep(int64_t l) {
   const bool coupled = exact_adjoint_ ? l > 0 : l + 1 < L;
   if (coupled) coarsePrimalCoupling(l);
   const bool upsampled = coupled && !exact_adjoint_;
-  const int64_t K = K_, width = roundUpToLanes<T>(K);
+  const int64_t K = K_, width = packedWidth<T>(K);
   const int64_t cny = upsampled ? lv.ny / 2 : lv.ny, cnx = upsampled ? lv.nx / 2 : lv.nx;
   const T tau = tau_;
   int64_t off[8];

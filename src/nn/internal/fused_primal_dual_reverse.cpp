@@ -18,7 +18,7 @@
 namespace semfuse::nn::internal {
 
 using fused::convRowDispatch;
-using fused::roundUpToLanes;
+using fused::packedWidth;
 using fused::tapOffsets;
 
 namespace {
@@ -62,7 +62,7 @@ void BasicFusedPrimalDual<T>::snapshot(Snapshot& s) const {
 template <typename T>
 void BasicFusedPrimalDual<T>::convolveAdd(const Level& grid, const T* in, int64_t cin, const std::vector<T>& w,
                                           int64_t cout, bool adjoint, T* dst) const {
-  const int64_t width = roundUpToLanes<T>(cout);
+  const int64_t width = packedWidth<T>(cout);
   int64_t off[8];
   tapOffsets(grid.sy, grid.sx, cin, adjoint, off);
 #pragma omp parallel for collapse(2) schedule(static) num_threads(threads_)
@@ -80,7 +80,7 @@ void BasicFusedPrimalDual<T>::convolveAdd(const Level& grid, const T* in, int64_
 
 template <typename T>
 void BasicFusedPrimalDual<T>::weightGradient(const Level& grid, const T* a, const T* b, std::vector<T>& acc) const {
-  const int64_t K = K_, width = roundUpToLanes<T>(3 * K);
+  const int64_t K = K_, width = packedWidth<T>(3 * K);
   int64_t shift[8];
   tapOffsets(grid.sy, grid.sx, K, false, shift);
 #pragma omp parallel num_threads(threads_)
@@ -141,7 +141,7 @@ void BasicFusedPrimalDual<T>::reversePrimalStep(int64_t l, const Snapshot& after
     const Level& w_level = fine;
     blockSum(fine, after[static_cast<size_t>(l - 1)].m.data(), 3 * K, lv, ws_.coarse_3k);
     weightGradient(lv, ws_.coarse_3k.data(), g_div.data(), ws_.adjoint[static_cast<size_t>(l - 1)].w2);
-    const int64_t width = roundUpToLanes<T>(3 * K);
+    const int64_t width = packedWidth<T>(3 * K);
     T* g_m_fine = ws_.adjoint[static_cast<size_t>(l - 1)].m.data();
     int64_t off[8];
     tapOffsets(lv.sy, lv.sx, K, false, off);
@@ -256,7 +256,7 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
     a.m.assign(padded * 3 * K, T(0));
     a.lambda.assign(static_cast<size_t>(lv.voxels()), T(0));
     a.f.assign(static_cast<size_t>(lv.voxels() * K), T(0));
-    const size_t kernel = static_cast<size_t>(8 * K * roundUpToLanes<T>(3 * K));
+    const size_t kernel = static_cast<size_t>(8 * K * packedWidth<T>(3 * K));
     a.w1.assign(kernel, T(0));
     if (!lv.w2.empty()) a.w2.assign(kernel, T(0));
   }
@@ -300,7 +300,7 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
     out.f_tilde.push_back(wrap(a.f.data(), {1, lv.nz, lv.ny, lv.nx, K}).permute({0, 4, 1, 2, 3}).contiguous());
     // [8][K][3K padded] → [3K, K, 2, 2, 2] (tap d = (dz, dy, dx), dx fastest, as the kernel's last dims).
     auto kernel = [&](const std::vector<T>& g) {
-      return wrap(g.data(), {8, K, roundUpToLanes<T>(3 * K)})
+      return wrap(g.data(), {8, K, packedWidth<T>(3 * K)})
           .slice(2, 0, 3 * K)
           .permute({2, 1, 0})
           .reshape({3 * K, K, 2, 2, 2})
