@@ -7,7 +7,8 @@
 #   MODEL: kinect.standard | kinect+noisy-kinect.standard | kinect+noisy-kinect.learned |
 #          kinect+stereo-sgbm.standard | kinect+stereo-sgbm.learned
 # Checkpoints: WORKDIR/models/MODEL.pt (+ .best.pt, .log.csv, .log.json); copy MODEL.best.pt into
-# models/ to ship it. SEED (default 0) seeds the network and the crops.
+# models/ to ship it. SEED (default 0) seeds the network and the crops; a seed other than 0 trains
+# MODEL.seedN.pt (the three-seed spread of a pair, docs/results.md).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${SEMFUSE_BIN:-$here/build/apps/semfuse/semfuse}"
@@ -29,23 +30,24 @@ common=(--data "$work/rooms" --iterations 20 --batch 4 --accumulate 2 --crop 24 
         --validate-every 5 --checkpoint-every 2 --seed "$seed")
 # The pairs are scored in the paper's protocol (inputs from every 10th frame, visible ground
 # truth) and start from the single-sensor network; standard and learned share data and schedule.
-pair=(--frame-step 10 --target visible --epochs 120 --init-from "$work/models/kinect.standard.best.pt")
+pair=(--frame-step 10 --target visible --epochs 60 --init-from "$work/models/kinect.standard.best.pt")
 
 for m in "$@"; do
   case "$m" in
-    kinect.standard) args=(--sensors kinect --epochs 400) ;;
+    kinect.standard) args=(--sensors kinect --epochs 200) ;;
     kinect+noisy-kinect.standard) args=(--sensors kinect,noisy-kinect "${pair[@]}") ;;
     kinect+noisy-kinect.learned) args=(--sensors kinect,noisy-kinect --features d,g "${pair[@]}") ;;
     kinect+stereo-sgbm.standard) args=(--sensors kinect,stereo-sgbm "${pair[@]}") ;;
     kinect+stereo-sgbm.learned) args=(--sensors kinect,stereo-sgbm --features d,g,n "${pair[@]}") ;;
     *) echo "train_models.sh: unknown model '$m'" >&2; exit 2 ;;
   esac
-  out="$work/models/$m.pt"
+  name="$m$([ "$seed" = 0 ] || echo ".seed$seed")"
+  out="$work/models/$name.pt"
   if [ -f "$out" ]; then
-    "$bin" train --resume --out "$out" >> "$work/models/$m.train.log" 2>&1
+    "$bin" train --resume --out "$out" >> "$work/models/$name.train.log" 2>&1
   else
-    echo "semfuse train ${common[*]} ${args[*]} --out $out" > "$work/models/$m.command"
-    "$bin" train "${common[@]}" "${args[@]}" --out "$out" >> "$work/models/$m.train.log" 2>&1
+    echo "semfuse train ${common[*]} ${args[*]} --out $out" > "$work/models/$name.command"
+    "$bin" train "${common[@]}" "${args[@]}" --out "$out" >> "$work/models/$name.train.log" 2>&1
   fi
-  echo "trained $m: $out"
+  echo "trained $name: $out"
 done
