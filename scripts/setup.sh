@@ -1,15 +1,18 @@
 #!/usr/bin/env bash
 # Installs the Debian packages semfuse needs (only those missing) and builds it in Release.
-# Usage: scripts/setup.sh [--no-build] [--build-dir DIR]
+# Usage: scripts/setup.sh [--no-build] [--build-dir DIR] [--test-tools]
+#   --test-tools: also what only the test suite needs (a headless browser for the report test).
 # Works as root or with sudo. Idempotent: a second run installs nothing and rebuilds incrementally.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${SEMFUSE_BUILD_DIR:-$here/build}"
 do_build=1
+test_tools=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --no-build) do_build=0 ;;
+    --test-tools) test_tools=1 ;;
     --build-dir) build_dir="$2"; shift ;;
     *) echo "setup.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -24,6 +27,8 @@ packages=(
   libtorch-dev libopenblas0-openmp libgloo-dev
   libopen3d-dev
 )
+# The report test opens index.html in a real headless browser.
+[ "$test_tools" -eq 1 ] && packages+=(chromium)
 
 missing=()
 for p in "${packages[@]}"; do

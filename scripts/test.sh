@@ -4,6 +4,6 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${SEMFUSE_BUILD_DIR:-$here/build}"
-"$here/scripts/setup.sh" --build-dir "$build_dir"
+"$here/scripts/setup.sh" --build-dir "$build_dir" --test-tools
 cd "$build_dir"
 ctest --output-on-failure --parallel "$(nproc)" --timeout 900

@@ -41,3 +41,5 @@ endif()
 # Layering: LibTorch headers only in src/nn, tests/nn and bench_nn; src/nn includes no module
 # but core; the verbs include no torch header (docs/architecture.md).
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME report_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh $<TARGET_FILE:semfuse>)
+set_tests_properties(report_browser PROPERTIES SKIP_RETURN_CODE 77)

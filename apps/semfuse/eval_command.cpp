@@ -5,6 +5,7 @@
 
 #include "core/atomic_file.h"
 #include "pipeline/evaluate_job.h"
+#include "pipeline/report.h"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -43,6 +44,8 @@ void runEval(const EvalArgs& a) {
   for (const auto& c : m.classes)
     if (c.gt_voxels > 0) std::printf("  %-12s IoU %.4f  (%lld GT voxels)\n", c.name.c_str(), c.iou, static_cast<long long>(c.gt_voxels));
   core::writeTextFile(a.out.empty() ? a.pred + "/metrics.json" : a.out, j.dump(2) + "\n");
+  // The result's report shows the metrics it sits next to.
+  if (a.out.empty()) std::printf("report: %s\n", pipeline::writeReport(a.pred).c_str());
 }
 
 }  // namespace

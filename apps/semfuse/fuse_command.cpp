@@ -60,7 +60,7 @@ void runFuse(const FuseArgs& a, const std::string& command_line) {
       dataset, opt, {command_line, a.format}, staging.path().string(), progress.callbacks());
   staging.commit();
   if (!a.quiet)
-    std::fprintf(stderr, "wrote %s: volumes.npz, %zu meshes, summary.json (%.2f s)\n", a.out.c_str(),
+    std::fprintf(stderr, "wrote %s: volumes.npz, %zu meshes, summary.json, index.html (%.2f s)\n", a.out.c_str(),
                  report.meshes, clock.seconds());
 }
 

@@ -51,7 +51,7 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
       progress.callbacks());
   staging.commit();
   if (!a.quiet)
-    std::fprintf(stderr, "wrote %s: volumes.npz, %zu meshes, %zu confidence maps, summary.json (%.1f s; network %.1f s, %d tile(s))\n",
+    std::fprintf(stderr, "wrote %s: volumes.npz, %zu meshes, %zu confidence maps, summary.json, index.html (%.1f s; network %.1f s, %d tile(s))\n",
                  a.out.c_str(), r.meshes, r.confidence_maps, clock.seconds(), r.network_seconds, r.tiles);
 }
 
@@ -63,7 +63,9 @@ void registerReconstructCommand(CLI::App& app) {
       "reconstruct", "Fuse a dataset and run a trained model: labelled voxels, class meshes, confidences");
   cmd->footer(R"(Outputs (in --out): volumes.npz (labels, probabilities [z, y, x, K], count, and
 confidence_<sensor> for learned-confidence models), mesh_<class>.ply (p = 0.5 surface of each
-class, watertight), confidence_<sensor>.png (horizontal slices at 20/40/60 % height), summary.json.
+class, watertight), confidence_<sensor>.png (horizontal slices at 20/40/60 % height), summary.json,
+index.html (a report to open in a browser: render, class legend, metrics once `eval` has run,
+confidence slices, links to the files).
 The whole scene is processed at once when it fits half the available memory, else in tiles
 (--tile) with --margin voxels of overlap (docs/model.md). Without --model a shipped model is used
 (models/README.md): the one trained for --sensors (models/<s1>+<s2>.learned.pt, else

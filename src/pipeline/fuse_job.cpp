@@ -4,6 +4,7 @@
 #include "io/result_summary.h"
 #include "io/result_volumes.h"
 #include "mesh/class_surfaces.h"
+#include "pipeline/report.h"
 #include "pipeline/result_files.h"
 
 #include <omp.h>
@@ -103,6 +104,7 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
                           {"combine", combine_s},         {"mesh", mesh_s},
                           {"write_volumes", write_s},     {"total", total.seconds()}};
   io::writeSummary(dir, summary);
+  writeReport(dir);
   return {fuser.grid(), meshes.size()};
 }
 

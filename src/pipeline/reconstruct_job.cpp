@@ -7,6 +7,7 @@
 #include "io/result_volumes.h"
 #include "mesh/class_surfaces.h"
 #include "pipeline/model_input.h"
+#include "pipeline/report.h"
 #include "pipeline/result_files.h"
 #include "viz/image_views.h"
 
@@ -166,6 +167,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   summary["seed"] = training.is_object() && training.contains("seed") ? training["seed"] : nlohmann::json();
   summary["timings_s"] = {{"fuse", fuse_s}, {"network", net_s}, {"write", write_s}, {"total", total.seconds()}};
   io::writeSummary(dir, summary);
+  writeReport(dir);
   return {r.grid, meshes.size(), confidences.size(), r.tiles, net_s};
 }
 
