@@ -1,32 +1,69 @@
 // `semfuse render`: a picture of the meshes of a result directory (or of given PLY files).
 #include "commands.h"
 
+#include "dataset_arg.h"
 #include "io/image_io.h"
+#include "io/result_summary.h"
 #include "pipeline/result_render.h"
 
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <memory>
+#include <optional>
 
 namespace semfuse::cli {
 
 namespace {
 
 struct RenderArgs {
-  std::string input;
+  std::vector<std::string> inputs;
   std::vector<std::string> meshes;
   std::string what = "classes";
+  std::string gt;
+  bool visible = false;
+  std::vector<std::string> titles;
+  int columns = 0;
   std::string out;
   std::string up = "z";
   pipeline::RenderView view;
 };
 
+/// Several results (and/or the ground truth) side by side from one camera, with the legend.
+void renderComparison(const RenderArgs& a) {
+  if (!a.meshes.empty()) throw std::invalid_argument("--mesh cannot be combined with a comparison (--gt or several --input)");
+  if (a.what != "classes") throw std::invalid_argument("a comparison shows class meshes (--what classes)");
+  std::vector<pipeline::FigurePanel> panels;
+  auto title = [&](const std::string& fallback) {
+    return panels.size() < a.titles.size() ? a.titles[panels.size()] : fallback;
+  };
+  std::optional<core::LabelSet> labels;
+  if (!a.gt.empty()) {
+    const core::Dataset ds = openDatasetArg(a.gt, "auto");
+    panels.push_back(pipeline::groundTruthPanel(ds, a.visible, title(a.visible ? "ground truth (visible)" : "ground truth")));
+    labels = ds.labels;
+  }
+  for (const auto& dir : a.inputs) {
+    const core::LabelSet l = io::summaryLabels(io::readSummary(dir), dir);
+    if (labels && l != *labels) throw std::invalid_argument("'" + dir + "' has other classes than the first panel");
+    labels = l;
+    panels.push_back(pipeline::resultPanel(dir, title(std::filesystem::path(dir).filename().string())));
+  }
+  if (a.titles.size() > panels.size())
+    throw std::invalid_argument(std::to_string(a.titles.size()) + " titles for " + std::to_string(panels.size()) + " panels");
+  io::writePng(a.out, pipeline::comparisonFigure(panels, *labels, a.view,
+                                                 a.columns > 0 ? a.columns : static_cast<int>(panels.size())));
+}
+
 void runRender(RenderArgs a) {
-  std::vector<std::string> files = a.meshes;
-  if (!a.input.empty())
-    for (const auto& f : pipeline::resultMeshFiles(a.input, a.what == "tsdf")) files.push_back(f);
-  if (files.empty()) throw std::invalid_argument("nothing to render: give --input or --mesh");
   a.view.up = pipeline::parseUpAxis(a.up);
+  if (!a.gt.empty() || a.inputs.size() > 1) return renderComparison(a);
+  if (a.visible || !a.titles.empty() || a.columns > 0)
+    throw std::invalid_argument("--visible, --title and --columns belong to a comparison (--gt or several --input)");
+  std::vector<std::string> files = a.meshes;
+  for (const auto& dir : a.inputs)
+    for (const auto& f : pipeline::resultMeshFiles(dir, a.what == "tsdf")) files.push_back(f);
+  if (files.empty()) throw std::invalid_argument("nothing to render: give --input or --mesh");
   io::writePng(a.out, pipeline::renderMeshFiles(files, a.view));
 }
 
@@ -39,8 +76,19 @@ void registerRenderCommand(CLI::App& app) {
   semfuse render --input out/room --out room.png                 # per-class meshes, z up
   semfuse render --input out/7scenes --what tsdf --up -y --out 7scenes.png
   semfuse render --mesh a.ply --mesh b.ply --azimuth 120 --out ab.png
-  semfuse render --mesh sim/scene_0000/scene.ply --cut-above 2.3 --out layout3d.png)");
-  cmd->add_option("--input,-i", args->input, "Result directory of fuse (reads its summary.json)");
+  semfuse render --mesh sim/scene_0000/scene.ply --cut-above 2.3 --out layout3d.png
+  semfuse render --gt test/scene_0003 --input out/t3-standard --input out/t3-learned \
+      --title "ground truth" --title standard --title learned --cut-above 1.8 --out t3.png
+
+A comparison (--gt or several --input) renders every panel from the same camera, framed on the
+first panel, with the class legend below.)");
+  cmd->add_option("--input,-i", args->inputs,
+                  "Result directory of fuse or reconstruct (reads its summary.json); several: side by side");
+  cmd->add_option("--gt", args->gt, "Dataset whose ground truth is the first panel of a comparison");
+  cmd->add_flag("--visible", args->visible, "With --gt: only the ground truth a dense perfect trajectory sees");
+  cmd->add_option("--title", args->titles, "Panel titles in order (ground truth first; default: directory names)");
+  cmd->add_option("--columns", args->columns, "Panels per row of a comparison (default: all in one row)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--mesh", args->meshes, "PLY file (repeatable)");
   cmd->add_option("--what", args->what, "Which meshes of --input: classes or tsdf")
       ->check(CLI::IsMember({"classes", "tsdf"}))->capture_default_str();

@@ -192,3 +192,30 @@ core::ColorImage resizeNearest(const core::ColorImage& rgb, int width, int heigh
 }
 
 }  // namespace semfuse::io
+
+namespace semfuse::io {
+
+namespace {
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+/// Hershey fonts are specified by a scale of their ~22-pixel-high capitals.
+double fontScale(double height_px) { return height_px / 22.0; }
+}  // namespace
+
+int textWidth(const std::string& text, double height_px) {
+  int baseline = 0;
+  const double scale = fontScale(height_px);
+  return cv::getTextSize(text, kFont, scale, std::max(1, static_cast<int>(std::lround(scale * 1.5))), &baseline).width;
+}
+
+int drawText(core::ColorImage& rgb, const std::string& text, int left, int baseline, double height_px,
+             const std::array<uint8_t, 3>& colour) {
+  if (rgb.channels() != 3) throw std::invalid_argument("drawText: expected an RGB image");
+  cv::Mat view(rgb.height(), rgb.width(), CV_8UC3, rgb.data());
+  const double scale = fontScale(height_px);
+  const int thickness = std::max(1, static_cast<int>(std::lround(scale * 1.5)));
+  cv::putText(view, text, {left, baseline}, kFont, scale, cv::Scalar(colour[0], colour[1], colour[2]), thickness,
+              cv::LINE_AA);
+  return textWidth(text, height_px);
+}
+
+}  // namespace semfuse::io

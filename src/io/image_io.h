@@ -4,6 +4,7 @@
 
 #include "core/image.h"
 
+#include <array>
 #include <string>
 
 namespace semfuse::io {
@@ -43,5 +44,12 @@ void writeLabelPng(const std::string& path, const core::LabelImage& labels);
 core::GrayImage toGray(const core::ColorImage& rgb);
 /// Nearest-neighbour resize of a colour image to the given size (for unregistered colour).
 core::ColorImage resizeNearest(const core::ColorImage& rgb, int width, int height);
+/// Draws `text` (OpenCV's Hershey sans-serif, anti-aliased) into an RGB image with its baseline
+/// at row `baseline` starting at column `left`, `height_px` tall capitals. Text leaving the
+/// image is clipped. Returns the text's width in pixels.
+int drawText(core::ColorImage& rgb, const std::string& text, int left, int baseline, double height_px,
+             const std::array<uint8_t, 3>& colour);
+/// The width in pixels drawText would draw `text` with.
+int textWidth(const std::string& text, double height_px);
 
 }  // namespace semfuse::io

@@ -1,7 +1,10 @@
 #pragma once
 /// @file Pictures of a result directory's meshes (what `semfuse render` and the HTML report show).
 
+#include "core/dataset.h"
 #include "core/image.h"
+#include "core/label_set.h"
+#include "core/triangle_mesh.h"
 
 #include <Eigen/Core>
 
@@ -32,5 +35,22 @@ std::vector<std::string> resultMeshFiles(const std::string& dir, bool tsdf);
 /// Renders PLY files (vertex colours) seen as `view` says. Throws std::invalid_argument when
 /// there is nothing to render and core::IoError for an unreadable file.
 core::ColorImage renderMeshFiles(const std::vector<std::string>& files, const RenderView& view);
+
+/// One picture of a comparison figure: a title over the meshes it shows.
+struct FigurePanel {
+  std::string title;
+  std::vector<core::TriangleMesh> meshes;
+};
+/// The class meshes of result directory `dir`.
+FigurePanel resultPanel(const std::string& dir, const std::string& title);
+/// The class surfaces of the dataset's ground truth; with `visible`, only its voxels a dense
+/// perfect trajectory sees (the paper's protocol). Throws std::invalid_argument when the
+/// dataset has no ground truth (or no visibility mask).
+FigurePanel groundTruthPanel(const core::Dataset& dataset, bool visible, const std::string& title);
+/// The panels side by side (`columns` per row), all from one camera — `view`'s, framed on the
+/// first panel (the ground truth when there is one) — each under its title, with the legend
+/// of `labels` (colour and name of every class shown) below.
+core::ColorImage comparisonFigure(const std::vector<FigurePanel>& panels, const core::LabelSet& labels,
+                                  const RenderView& view, int columns);
 
 }  // namespace semfuse::pipeline

@@ -9,6 +9,7 @@
 #include "io/result_summary.h"
 #include "pipeline/evaluate_job.h"
 #include "pipeline/fuse_job.h"
+#include "pipeline/result_render.h"
 #include "pipeline/simulate_job.h"
 #include "sim/simulated_dataset.h"
 
@@ -100,6 +101,41 @@ TEST_F(ReportTest, ShowsTheMetricsOnceScoredAndEscapesWhatItQuotes) {
   EXPECT_NE(html.find("visible (the paper's protocol)"), std::string::npos);
   EXPECT_NE(html.find("&lt;b&gt;room &amp; &quot;hall&quot;&lt;/b&gt;"), std::string::npos);
   EXPECT_EQ(html.find("<b>room"), std::string::npos);
+}
+
+// The comparison figure: every panel from one camera (the same result twice gives identical
+// pictures), titles above, and every class's colour in the legend below.
+TEST_F(ReportTest, ComparisonFigureSharesOneCameraAndShowsTheLegend) {
+  RenderView view;
+  view.width = 160;
+  view.height = 120;
+  const std::vector<FigurePanel> panels{groundTruthPanel(scene_->dataset, false, "ground truth"),
+                                        resultPanel(result_, "fused"), resultPanel(result_, "fused again")};
+  const core::ColorImage f = comparisonFigure(panels, scene_->dataset.labels, view, 3);
+  const int title_h = 24, gap = 8;
+  ASSERT_EQ(f.width(), 3 * view.width + 2 * gap);
+  ASSERT_GT(f.height(), title_h + view.height);
+  int differing = 0, drawn = 0;
+  for (int v = 0; v < view.height; ++v)
+    for (int u = 0; u < view.width; ++u)
+      for (int c = 0; c < 3; ++c) {
+        const uint8_t a = f(view.width + gap + u, title_h + v, c), b = f(2 * (view.width + gap) + u, title_h + v, c);
+        differing += a != b;
+        drawn += a != 255;
+      }
+  EXPECT_EQ(differing, 0);
+  EXPECT_GT(drawn, view.width * view.height / 10);  // the room fills the panel
+  // The legend (below the panels) holds each class's swatch colour.
+  const core::LabelSet& labels = scene_->dataset.labels;
+  for (int l = 0; l < labels.freeLabel(); ++l) {
+    const auto c = core::labelColor(l, labels.freeLabel());
+    bool found = false;
+    for (int v = title_h + view.height; v < f.height() && !found; ++v)
+      for (int u = 0; u < f.width() && !found; ++u)
+        found = f(u, v, 0) == c[0] && f(u, v, 1) == c[1] && f(u, v, 2) == c[2];
+    EXPECT_TRUE(found) << labels.name(l);
+  }
+  EXPECT_THROW(comparisonFigure({}, labels, view, 1), std::invalid_argument);
 }
 
 TEST(Report, NamesAMissingSummary) {
