@@ -22,6 +22,7 @@ struct RenderArgs {
   std::string what = "classes";
   std::string gt;
   bool visible = false;
+  bool errors = false;
   std::vector<std::string> titles;
   int columns = 0;
   std::string out;
@@ -38,28 +39,35 @@ void renderComparison(const RenderArgs& a) {
     return panels.size() < a.titles.size() ? a.titles[panels.size()] : fallback;
   };
   std::optional<core::LabelSet> labels;
+  std::optional<core::Dataset> ds;
   if (!a.gt.empty()) {
-    const core::Dataset ds = openDatasetArg(a.gt, "auto");
-    panels.push_back(pipeline::groundTruthPanel(ds, a.visible, title(a.visible ? "ground truth (visible)" : "ground truth")));
-    labels = ds.labels;
+    ds = openDatasetArg(a.gt, "auto");
+    panels.push_back(pipeline::groundTruthPanel(*ds, a.visible, title(a.visible ? "ground truth (visible)" : "ground truth")));
+    labels = ds->labels;
+  } else if (a.errors) {
+    throw std::invalid_argument("--errors needs the ground truth (--gt)");
   }
   for (const auto& dir : a.inputs) {
     const core::LabelSet l = io::summaryLabels(io::readSummary(dir), dir);
     if (labels && l != *labels) throw std::invalid_argument("'" + dir + "' has other classes than the first panel");
     labels = l;
-    panels.push_back(pipeline::resultPanel(dir, title(std::filesystem::path(dir).filename().string())));
+    const std::string name = title(std::filesystem::path(dir).filename().string());
+    panels.push_back(a.errors ? pipeline::errorPanel(dir, *ds, a.visible, name) : pipeline::resultPanel(dir, name));
   }
   if (a.titles.size() > panels.size())
     throw std::invalid_argument(std::to_string(a.titles.size()) + " titles for " + std::to_string(panels.size()) + " panels");
-  io::writePng(a.out, pipeline::comparisonFigure(panels, *labels, a.view,
+  std::vector<pipeline::LegendEntry> legend = pipeline::classLegend(*labels);
+  if (a.errors)
+    for (const auto& e : pipeline::errorLegend()) legend.push_back(e);
+  io::writePng(a.out, pipeline::comparisonFigure(panels, legend, a.view,
                                                  a.columns > 0 ? a.columns : static_cast<int>(panels.size())));
 }
 
 void runRender(RenderArgs a) {
   a.view.up = pipeline::parseUpAxis(a.up);
   if (!a.gt.empty() || a.inputs.size() > 1) return renderComparison(a);
-  if (a.visible || !a.titles.empty() || a.columns > 0)
-    throw std::invalid_argument("--visible, --title and --columns belong to a comparison (--gt or several --input)");
+  if (a.visible || a.errors || !a.titles.empty() || a.columns > 0)
+    throw std::invalid_argument("--visible, --errors, --title and --columns belong to a comparison (--gt or several --input)");
   std::vector<std::string> files = a.meshes;
   for (const auto& dir : a.inputs)
     for (const auto& f : pipeline::resultMeshFiles(dir, a.what == "tsdf")) files.push_back(f);
@@ -80,12 +88,19 @@ void registerRenderCommand(CLI::App& app) {
   semfuse render --gt test/scene_0003 --input out/t3-standard --input out/t3-learned \
       --title "ground truth" --title standard --title learned --cut-above 1.8 --out t3.png
 
+  semfuse render --gt test/scene_0003 --visible --errors --input out/t3-standard --input out/t3-learned \
+      --cut-above 1.8 --out t3-errors.png
+
 A comparison (--gt or several --input) renders every panel from the same camera, framed on the
-first panel, with the class legend below.)");
+first panel, with the class legend below; --errors shows each result's voxels by outcome
+against the ground truth (its grid) beside the ground truth itself.)");
   cmd->add_option("--input,-i", args->inputs,
                   "Result directory of fuse or reconstruct (reads its summary.json); several: side by side");
   cmd->add_option("--gt", args->gt, "Dataset whose ground truth is the first panel of a comparison");
   cmd->add_flag("--visible", args->visible, "With --gt: only the ground truth a dense perfect trajectory sees");
+  cmd->add_flag("--errors", args->errors,
+                "With --gt: each result as its errors against the ground truth (right class, wrong class, "
+                "missed, false)");
   cmd->add_option("--title", args->titles, "Panel titles in order (ground truth first; default: directory names)");
   cmd->add_option("--columns", args->columns, "Panels per row of a comparison (default: all in one row)")
       ->check(CLI::NonNegativeNumber);

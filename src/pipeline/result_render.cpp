@@ -3,7 +3,10 @@
 #include "core/palette.h"
 #include "io/image_io.h"
 #include "io/ply.h"
+#include "eval/grid_alignment.h"
+#include "io/result_volumes.h"
 #include "mesh/class_surfaces.h"
+#include "mesh/marching_cubes.h"
 #include "io/result_summary.h"
 #include "viz/mesh_renderer.h"
 
@@ -118,7 +121,47 @@ FigurePanel groundTruthPanel(const core::Dataset& dataset, bool visible, const s
   return p;
 }
 
-core::ColorImage comparisonFigure(const std::vector<FigurePanel>& panels, const core::LabelSet& labels,
+std::vector<LegendEntry> classLegend(const core::LabelSet& labels) {
+  std::vector<LegendEntry> legend;
+  for (int l = 0; l < labels.freeLabel(); ++l) legend.push_back({labels.name(l), core::labelColor(l, labels.freeLabel())});
+  return legend;
+}
+
+std::vector<LegendEntry> errorLegend() {
+  return {{"right class", {60, 170, 75}},
+          {"wrong class", {220, 50, 40}},
+          {"missed (free or unobserved)", {245, 170, 40}},
+          {"false (free in the ground truth)", {70, 70, 70}}};
+}
+
+FigurePanel errorPanel(const std::string& dir, const core::Dataset& dataset, bool visible, const std::string& title) {
+  if (!dataset.ground_truth)
+    throw std::invalid_argument("dataset '" + dataset.root + "' has no ground truth label volume");
+  const std::optional<core::LabelVolume> gt = visible ? dataset.visibleGroundTruth() : dataset.ground_truth;
+  if (!gt) throw std::invalid_argument("dataset '" + dataset.root + "' has no visibility mask of its ground truth");
+  const io::ResultVolumes result = io::readResultVolumes(dir + "/volumes.npz");
+  const std::vector<uint8_t> pred =
+      eval::resampleToGrid(result.labels().labels, result.grid, gt->grid, core::kUnknownLabel);
+  const int free_label = dataset.labels.freeLabel();
+  enum Outcome : uint8_t { kRight, kWrong, kMissed, kFalse, kNone };
+  core::LabelVolume outcome(gt->grid);
+  for (size_t v = 0; v < pred.size(); ++v) {
+    const int g = gt->labels[v], p = pred[v];
+    const bool g_occupied = g < free_label, p_occupied = p < free_label;
+    outcome.labels[v] = g_occupied ? (p == g ? kRight : p_occupied ? kWrong : kMissed)
+                                   : (g == free_label && p_occupied ? kFalse : kNone);
+  }
+  const std::vector<LegendEntry> legend = errorLegend();
+  FigurePanel panel{title, {}};
+  for (int o = kRight; o <= kFalse; ++o) {
+    core::TriangleMesh m = mesh::labelSurface(outcome, o);
+    m.vertex_colors.assign(m.vertices.size(), legend[static_cast<size_t>(o)].colour);
+    panel.meshes.push_back(std::move(m));
+  }
+  return panel;
+}
+
+core::ColorImage comparisonFigure(const std::vector<FigurePanel>& panels, const std::vector<LegendEntry>& legend,
                                   const RenderView& view, int columns) {
   if (panels.empty()) throw std::invalid_argument("comparisonFigure: no panels");
   columns = std::clamp(columns, 1, static_cast<int>(panels.size()));
@@ -136,8 +179,8 @@ core::ColorImage comparisonFigure(const std::vector<FigurePanel>& panels, const 
   // The legend: one swatch and name per class, wrapped to the figure's width.
   std::vector<std::pair<int, int>> legend_at;  // per class: (x, row)
   int x = 0, legend_rows = 1;
-  for (int l = 0; l < labels.freeLabel(); ++l) {
-    const int w = title_h + io::textWidth(labels.name(l), text_h) + title_h;
+  for (const LegendEntry& entry : legend) {
+    const int w = title_h + io::textWidth(entry.name, text_h) + title_h;
     if (x + w > width && x > 0) x = 0, ++legend_rows;
     legend_at.push_back({x, legend_rows - 1});
     x += w;
@@ -155,11 +198,11 @@ core::ColorImage comparisonFigure(const std::vector<FigurePanel>& panels, const 
     for (int v = 0; v < view.height; ++v)
       std::copy_n(image.row(v), 3 * view.width, figure.row(py + title_h + v) + 3 * px);
   }
-  for (int l = 0; l < labels.freeLabel(); ++l) {
-    const auto [lx, row] = legend_at[static_cast<size_t>(l)];
+  for (size_t e = 0; e < legend.size(); ++e) {
+    const auto [lx, row] = legend_at[e];
     const int ly = panels_h + gap + row * title_h;
-    fill(figure, lx + title_h / 4, ly + title_h / 4, title_h / 2, title_h / 2, core::labelColor(l, labels.freeLabel()));
-    io::drawText(figure, labels.name(l), lx + title_h, ly + title_h - title_h / 4, text_h, ink);
+    fill(figure, lx + title_h / 4, ly + title_h / 4, title_h / 2, title_h / 2, legend[e].colour);
+    io::drawText(figure, legend[e].name, lx + title_h, ly + title_h - title_h / 4, text_h, ink);
   }
   return figure;
 }

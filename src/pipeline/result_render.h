@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include <array>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -47,10 +49,26 @@ FigurePanel resultPanel(const std::string& dir, const std::string& title);
 /// perfect trajectory sees (the paper's protocol). Throws std::invalid_argument when the
 /// dataset has no ground truth (or no visibility mask).
 FigurePanel groundTruthPanel(const core::Dataset& dataset, bool visible, const std::string& title);
+/// Where result `dir` is right and wrong about the ground truth (visible: the paper's
+/// protocol), as surfaces of the voxels of each outcome on the ground truth's grid: right class,
+/// wrong class, missed (an occupied voxel labelled free or left unobserved), false (a free
+/// voxel labelled occupied). Their colours are errorLegend()'s.
+FigurePanel errorPanel(const std::string& dir, const core::Dataset& dataset, bool visible, const std::string& title);
+
+/// A legend entry: a colour swatch and its name.
+struct LegendEntry {
+  std::string name;
+  std::array<uint8_t, 3> colour;
+};
+/// Every class of `labels` in its palette colour (free space left out).
+std::vector<LegendEntry> classLegend(const core::LabelSet& labels);
+/// The outcomes of errorPanel.
+std::vector<LegendEntry> errorLegend();
+
 /// The panels side by side (`columns` per row), all from one camera — `view`'s, framed on the
 /// first panel (the ground truth when there is one) — each under its title, with the legend
-/// of `labels` (colour and name of every class shown) below.
-core::ColorImage comparisonFigure(const std::vector<FigurePanel>& panels, const core::LabelSet& labels,
+/// below.
+core::ColorImage comparisonFigure(const std::vector<FigurePanel>& panels, const std::vector<LegendEntry>& legend,
                                   const RenderView& view, int columns);
 
 }  // namespace semfuse::pipeline

@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/palette.h"
 #include "io/result_summary.h"
+#include "io/result_volumes.h"
 #include "pipeline/evaluate_job.h"
 #include "pipeline/fuse_job.h"
 #include "pipeline/result_render.h"
@@ -111,7 +112,7 @@ TEST_F(ReportTest, ComparisonFigureSharesOneCameraAndShowsTheLegend) {
   view.height = 120;
   const std::vector<FigurePanel> panels{groundTruthPanel(scene_->dataset, false, "ground truth"),
                                         resultPanel(result_, "fused"), resultPanel(result_, "fused again")};
-  const core::ColorImage f = comparisonFigure(panels, scene_->dataset.labels, view, 3);
+  const core::ColorImage f = comparisonFigure(panels, classLegend(scene_->dataset.labels), view, 3);
   const int title_h = 24, gap = 8;
   ASSERT_EQ(f.width(), 3 * view.width + 2 * gap);
   ASSERT_GT(f.height(), title_h + view.height);
@@ -135,7 +136,32 @@ TEST_F(ReportTest, ComparisonFigureSharesOneCameraAndShowsTheLegend) {
         found = f(u, v, 0) == c[0] && f(u, v, 1) == c[1] && f(u, v, 2) == c[2];
     EXPECT_TRUE(found) << labels.name(l);
   }
-  EXPECT_THROW(comparisonFigure({}, labels, view, 1), std::invalid_argument);
+  EXPECT_THROW(comparisonFigure({}, classLegend(labels), view, 1), std::invalid_argument);
+}
+
+// The error view: a result equal to the ground truth is right everywhere; one that labels
+// everything free misses every occupied voxel.
+TEST_F(ReportTest, ErrorPanelSortsVoxelsByOutcome) {
+  const core::LabelVolume& gt = *scene_->dataset.ground_truth;
+  auto result_with = [&](const std::vector<uint8_t>& labels, const std::string& name) {
+    const std::string dir = (dir_.path() / name).string();
+    fs::create_directories(dir);
+    io::ResultVolumesWriter w(gt.grid);
+    w.add("labels", labels);
+    w.write(dir + "/volumes.npz");
+    return dir;
+  };
+  std::vector<uint8_t> exact = gt.labels;
+  for (auto& l : exact) l = l == core::kUnknownLabel ? scene_->dataset.labels.freeLabel() : l;
+  const FigurePanel right = errorPanel(result_with(exact, "exact"), scene_->dataset, false, "exact");
+  ASSERT_EQ(right.meshes.size(), 4u);
+  EXPECT_FALSE(right.meshes[0].triangles.empty());
+  for (int o = 1; o < 4; ++o) EXPECT_TRUE(right.meshes[static_cast<size_t>(o)].triangles.empty()) << "outcome " << o;
+  EXPECT_EQ(right.meshes[0].vertex_colors.front(), errorLegend()[0].colour);
+  const std::vector<uint8_t> empty(gt.labels.size(), static_cast<uint8_t>(scene_->dataset.labels.freeLabel()));
+  const FigurePanel missed = errorPanel(result_with(empty, "empty"), scene_->dataset, false, "empty");
+  EXPECT_TRUE(missed.meshes[0].triangles.empty());
+  EXPECT_FALSE(missed.meshes[2].triangles.empty());
 }
 
 TEST(Report, NamesAMissingSummary) {
