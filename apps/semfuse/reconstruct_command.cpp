@@ -27,6 +27,7 @@ struct ReconstructArgs {
   int frame_step = 1;
   int tile = 0;
   int margin = nn::kDefaultTileMargin;
+  std::string weighting = "model";
   int threads = 0;
   bool force = false;
   bool quiet = false;
@@ -45,6 +46,7 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   request.frame_step = a.frame_step;
   request.tile_voxels = a.tile;
   request.margin_voxels = a.margin;
+  request.weighting = pipeline::parseFusionWeighting(a.weighting);
   TerminalProgress progress(!a.quiet);
   const pipeline::ReconstructReport r = pipeline::reconstructToDirectory(
       model, model_path, dataset, request, {command_line, a.format}, staging.path().string(),
@@ -76,6 +78,8 @@ Examples:
   semfuse reconstruct --dataset sim/scene_0012 --model kinect.pt --out out/s12
   semfuse reconstruct --dataset sim/scene_0012 --model ks.pt --out out/s12-learned
   semfuse reconstruct --dataset test/scene_0003 --sensors kinect,noisy-kinect --frame-step 10 --out out/t3
+  semfuse reconstruct --dataset test/scene_0003 --model models/kinect+stereo-sgbm.standard.pt \
+      --weighting inverse-variance --out out/t3-inverse-variance
   semfuse eval --pred out/s12 --gt sim/scene_0012)");
   cmd->add_option("--dataset,-d", args->dataset, "Dataset (native directory, other layouts, builtin:room)")->capture_default_str();
   cmd->add_option("--model,-m", args->model, "Model checkpoint (semfuse train; default: the shipped one for --sensors)");
@@ -88,6 +92,12 @@ Examples:
       ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet"}))->capture_default_str();
   cmd->add_option("--tile", args->tile, "Tile size in x/y (voxels; 0: automatic from memory)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--margin", args->margin, "Tile overlap on every side (voxels)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--weighting", args->weighting,
+                  "Sensor weights where several observe a voxel: the model's own, or hand-crafted for a "
+                  "standard model: inverse-variance (1/sigma_z(D)^2 of each sensor's noise model), "
+                  "inverse-depth (1/D^2)")
+      ->check(CLI::IsMember({"model", "inverse-variance", "inverse-depth"}))
+      ->capture_default_str();
   cmd->add_option("--threads,-j", args->threads, "Compute threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--force", args->force, "Replace --out if it exists");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress output");

@@ -27,4 +27,11 @@ std::vector<float> FeatureVolume::features() const {
   return out;
 }
 
+std::vector<float> FeatureVolume::meanDepth() const {
+  std::vector<float> out(count.size(), 0.f);
+  for (size_t v = 0; v < count.size(); ++v)
+    if (count[v] > 0) out[v] = depth_sum[v] / static_cast<float>(count[v]);
+  return out;
+}
+
 }  // namespace semfuse::core

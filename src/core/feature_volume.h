@@ -35,15 +35,21 @@ struct FeatureVolume {
   std::vector<float> sum;     ///< numVoxels × kNumFeatures; NCC: [11] sum, [12] sum of squares
   std::vector<uint32_t> count;  ///< observations per voxel
   std::vector<uint32_t> ncc_count;  ///< observations with a valid NCC (stereo)
+  /// Per voxel, the sum of the measured depths D (metres) at its projections over the observing
+  /// frames: not a network input, the depth hand-crafted weightings (1/σ_z(D)², 1/D²) take.
+  std::vector<float> depth_sum;
 
   FeatureVolume() = default;
   explicit FeatureVolume(const Grid& g)
       : grid(g), sum(static_cast<size_t>(g.numVoxels()) * kNumFeatures, 0.f),
         count(static_cast<size_t>(g.numVoxels()), 0u),
-        ncc_count(static_cast<size_t>(g.numVoxels()), 0u) {}
+        ncc_count(static_cast<size_t>(g.numVoxels()), 0u),
+        depth_sum(static_cast<size_t>(g.numVoxels()), 0.f) {}
 
   /// The features proper (means and the NCC std), numVoxels × kNumFeatures; 0 where unobserved.
   std::vector<float> features() const;
+  /// The mean measured depth of the observing frames per voxel; 0 where unobserved.
+  std::vector<float> meanDepth() const;
 };
 
 }  // namespace semfuse::core

@@ -44,6 +44,8 @@ void SceneVolumes::validate() const {
                   "scene volumes: sensor '" + s.name + "' does not match the grid");
     SEMFUSE_CHECK(s.features.empty() || s.features.size() == n * kNumFeatures,
                   "scene volumes: features of sensor '" + s.name + "' do not match the grid");
+    SEMFUSE_CHECK((s.mean_depth.empty() || s.mean_depth.size() == n) && (s.weight.empty() || s.weight.size() == n),
+                  "scene volumes: mean depth or weights of sensor '" + s.name + "' do not match the grid");
   }
   if (ground_truth)
     SEMFUSE_CHECK(ground_truth->labels.size() == n, "scene volumes: ground truth does not match the grid");

@@ -18,6 +18,11 @@ struct SensorVolumes {
   std::vector<float> data_term;  ///< numVoxels × K, the mean data term f_s / max(n_s, 1)
   std::vector<float> count;      ///< n_s, frames that updated the voxel (0 = unobserved)
   std::vector<float> features;   ///< numVoxels × kNumFeatures (FeatureVolume::features()), or empty
+  /// Mean measured depth per voxel (FeatureVolume::meanDepth(); fused with features, not cached), or empty.
+  std::vector<float> mean_depth;
+  /// Hand-crafted fusion weights w_s per voxel (0 where unobserved) that a standard-fusion model
+  /// uses instead of its uniform mean (Σ_s w_s f_s / Σ_s w_s), or empty: pipeline/fusion_weights.h.
+  std::vector<float> weight;
 
   /// All-zero volumes (unobserved everywhere): a sensor without frames.
   static SensorVolumes unobserved(const std::string& name, const Grid& grid, int num_labels,

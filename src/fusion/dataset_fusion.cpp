@@ -88,7 +88,10 @@ core::SceneVolumes sceneVolumes(const MultiSensorFuser& fuser, const core::Label
     v.data_term = fuser.semantic(s).normalisedDataTerm();
     const auto& count = fuser.semantic(s).count;
     v.count.assign(count.begin(), count.end());
-    if (fuser.featuresEnabled()) v.features = fuser.features(s).features();
+    if (fuser.featuresEnabled()) {
+      v.features = fuser.features(s).features();
+      v.mean_depth = fuser.features(s).meanDepth();
+    }
     scene.sensors.push_back(std::move(v));
   }
   return scene;

@@ -127,6 +127,7 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
           s[core::kGradientFeatures.first] += grad_mean[pix];
           s[core::kGradientFeatures.first + 1] += grad_std[pix];
           ++features->count[idx];
+          features->depth_sum[idx] += D;
           if (!stereo) continue;
           // The voxel's own disparity gives its matching position in the right image.
           const int ur = static_cast<int>(std::floor(uf - fb / z));

@@ -57,6 +57,11 @@ std::vector<SensorTensors> sceneTensors(const SemanticFusionNetImpl& net, const 
                                name + "' (fuse with features)");
       t.features = toTensor(v.features, scene.grid, core::kNumFeatures);
     }
+    if (!v.weight.empty()) {
+      if (c.fusion == SensorFusion::kLearned)
+        throw core::ModelError("hand-crafted sensor weights apply to standard-fusion models; this one is learned");
+      t.weight = toTensor(v.weight, scene.grid, 1);
+    }
     out.push_back(std::move(t));
   }
   return out;
@@ -70,7 +75,7 @@ std::vector<SensorTensors> sliceSensors(const std::vector<SensorTensors>& sensor
     return t.slice(2, b[0], e[0]).slice(3, b[1], e[1]).slice(4, b[2], e[2]);
   };
   std::vector<SensorTensors> out;
-  for (const auto& s : sensors) out.push_back({cut(s.data_term), cut(s.features), cut(s.count)});
+  for (const auto& s : sensors) out.push_back({cut(s.data_term), cut(s.features), cut(s.count), cut(s.weight)});
   return out;
 }
 
@@ -261,6 +266,7 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneVolumes& scene,
     s.data_term = internal::padToMultiple(s.data_term, m);
     s.count = internal::padToMultiple(s.count, m);
     if (s.features.defined()) s.features = internal::padToMultiple(s.features, m);
+    if (s.weight.defined()) s.weight = internal::padToMultiple(s.weight, m);
   }
   const int64_t nz = scene.grid.dims.z(), ny = scene.grid.dims.y(), nx = scene.grid.dims.x();
   const int64_t pz = ceilTo(nz, m), py = ceilTo(ny, m), px = ceilTo(nx, m);

@@ -115,16 +115,22 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
     throw core::ModelError("dataset '" + dataset.root + "' does not have the classes of model " +
                            model_path + ": " + mismatch);
 
+  const bool hand_crafted = request.weighting != FusionWeighting::kModel;
+  if (hand_crafted && config.fusion == nn::SensorFusion::kLearned)
+    throw std::invalid_argument("--weighting " + toString(request.weighting) +
+                                " applies to standard-fusion models; " + model_path + " learns its own confidences");
   ModelInputSettings settings;
   settings.voxel_size_m = request.voxel_size_m > 0 ? request.voxel_size_m : config.voxel_size_m;
   settings.band_voxels = config.band_voxels;
-  settings.features = config.fusion == nn::SensorFusion::kLearned;
+  // Learned confidences take the features; hand-crafted weights the mean depths fused with them.
+  settings.features = config.fusion == nn::SensorFusion::kLearned || hand_crafted;
   settings.frame_step = request.frame_step;
   const core::Stopwatch fusing;
   const fusion::ProgressFn fuse_progress = [&](const std::string& stage, size_t done, size_t n) {
     if (progress.stage) progress.stage("fuse " + stage, done, n);
   };
-  const core::SceneVolumes scene = fuseModelInput(dataset, config.sensors, settings, "", fuse_progress);
+  core::SceneVolumes scene = fuseModelInput(dataset, config.sensors, settings, "", fuse_progress);
+  applyFusionWeighting(scene, dataset, request.weighting);
   const double fuse_s = fusing.seconds();
   model.checkCompatible(scene, "dataset '" + dataset.root + "'");
   progress.report("grid: " + scene.grid.describe());
@@ -158,6 +164,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   summary["model"] = {{"path", model_path}, {"config", nn::toJson(config)}, {"parameters", model.numParameters()}};
   summary["sensors"] = config.sensors;
   summary["frame_step"] = request.frame_step;
+  summary["weighting"] = toString(request.weighting);
   summary["tiles"] = {{"count", r.tiles}, {"tile_voxels", r.tile_voxels}, {"margin_voxels", r.margin_voxels}};
   summary["confidences"] = confidences;
   summary["meshes"] = meshes;

@@ -7,6 +7,7 @@
 #include "core/grid.h"
 #include "nn/reconstruction_model.h"
 #include "pipeline/fuse_job.h"
+#include "pipeline/fusion_weights.h"
 #include "pipeline/job_progress.h"
 
 #include <string>
@@ -46,6 +47,8 @@ struct ReconstructRequest {
   int frame_step = 1;                ///< fuse every k-th frame
   int tile_voxels = 0;               ///< nn::ReconstructOptions
   int margin_voxels = nn::kDefaultTileMargin;
+  /// Hand-crafted sensor weights for a standard-fusion model (pipeline/fusion_weights.h).
+  FusionWeighting weighting = FusionWeighting::kModel;
 };
 
 struct ReconstructReport {

@@ -152,4 +152,20 @@ core::LabelImage corruptSegmentation(const core::LabelImage& truth, int num_clas
   return internal::corruptSegmentation(truth, num_classes, rng, internal::SegmentationNoise{});
 }
 
+double depthSigma(const std::string& model, double z_m, double focal_px, double baseline_m) {
+  const double z = std::max(z_m, 1e-3);
+  if (model == "kinect" || model == "noisy-kinect") return kinectAxialSigma(z, 0.0);
+  if (model == "stereo-bm" || model == "stereo-sgbm") {
+    if (!(focal_px > 0) || !(baseline_m > 0))
+      throw std::invalid_argument("depthSigma: stereo model '" + model + "' needs a focal length and a baseline");
+    constexpr double kMatchingSigmaPx = 0.5;
+    return z * z * kMatchingSigmaPx / (focal_px * baseline_m);
+  }
+  if (model == "mono") return 0.05 * z;
+  if (model == "tof") return 0.01 + 0.005 * z;
+  if (model == "perfect") return 1e-3;
+  throw std::invalid_argument("no depth noise model for sensor model '" + model +
+                              "' (known: kinect, noisy-kinect, stereo-bm, stereo-sgbm, mono, tof, perfect)");
+}
+
 }  // namespace semfuse::sim

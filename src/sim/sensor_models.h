@@ -33,6 +33,13 @@ const std::vector<std::string>& sensorModels();
 /// 0.0012 + 0.0019 (z − 0.4)² + 0.0001/√z · θ²/(π/2 − θ)². θ is clamped to [0, 1.5] rad (the
 /// sensor returns nothing beyond ~1.4 rad; the clamp keeps the value finite), z to ≥ 1 mm.
 double kinectAxialSigma(double z_m, double theta_rad);
+/// The depth noise σ_z(z) in metres a hand-crafted weighting assumes for a sensor `model` at
+/// normal incidence (pipeline/fusion_weights.h): kinect and noisy-kinect Nguyen's σ_z(z, 0)
+/// (noisy-kinect's outliers are not a Gaussian σ and are left out, as a hand-crafted model
+/// would); stereo-bm / stereo-sgbm z²·σ_d / (f·b) with a matching accuracy σ_d = 0.5 px;
+/// mono 5 % of z (its per-frame scale error); tof 1 cm + 0.5 %·z; perfect 1 mm. Throws
+/// std::invalid_argument for another model (a real sensor), naming it.
+double depthSigma(const std::string& model, double z_m, double focal_px, double baseline_m);
 /// Lateral noise σ_L(θ) in pixels of the native 640×480 depth image: 0.8 + 0.035 θ/(π/2 − θ),
 /// θ clamped as above.
 double kinectLateralSigmaPx(double theta_rad);

@@ -44,6 +44,9 @@ TEST(FeatureExtractor, TexturelessFrontoParallelWallHasExactDepthPatchAndZeroGra
     ++checked;
   }
   EXPECT_GT(checked, 1000);
+  // The measured depth every observing ray met: the wall's 1 m, in front of it and behind.
+  const std::vector<float> d = fv.meanDepth();
+  for (int64_t v = 0; v < s.grid.numVoxels(); ++v) ASSERT_FLOAT_EQ(d[v], fv.count[v] > 0 ? 1.f : 0.f) << v;
 }
 
 TEST(FeatureExtractor, ObservesExactlyTheVoxelsTheIntegratorUpdates) {

@@ -142,6 +142,26 @@ TEST(SemanticFusionNet, StandardFusionIsTheMeanOverObservingSensors) {
   EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
 }
 
+// Hand-crafted weights replace the indicator: Σ_s w_s f_s / Σ_s w_s, a voxel seen by one sensor
+// keeps its data whatever its weight, and a learned model refuses them.
+TEST(SemanticFusionNet, HandCraftedWeightsGiveTheWeightedAverage) {
+  internal::SemanticFusionNet net(config(SensorFusion::kStandard, {"a", "b"}));
+  internal::SensorTensors a, b;
+  a.data_term = torch::tensor({1.f, -1.f, 0.f}).view({1, 1, 1, 1, 3}).repeat({1, 4, 1, 1, 1});
+  a.count = torch::tensor({2.f, 1.f, 0.f}).view({1, 1, 1, 1, 3});
+  a.weight = torch::tensor({0.25f, 0.01f, 0.f}).view({1, 1, 1, 1, 3});
+  b.data_term = torch::tensor({3.f, 0.f, 0.f}).view({1, 1, 1, 1, 3}).repeat({1, 4, 1, 1, 1});
+  b.count = torch::tensor({5.f, 0.f, 0.f}).view({1, 1, 1, 1, 3});
+  b.weight = torch::tensor({0.75f, 0.f, 0.f}).view({1, 1, 1, 1, 3});
+  const torch::Tensor f = net->fuse({a, b});
+  EXPECT_FLOAT_EQ(f[0][2][0][0][0].item<float>(), 0.25f * 1.f + 0.75f * 3.f);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][1].item<float>(), -1.f);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][2].item<float>(), 0.f);
+  internal::SemanticFusionNet learned(config(SensorFusion::kLearned, {"a", "b"}));
+  a.features = b.features = torch::zeros({1, core::kNumFeatures, 1, 1, 3});
+  EXPECT_THROW(learned->fuse({a, b}), std::invalid_argument);
+}
+
 // f = Σ_s c_s ∘ f_s / Σ_s c_s: constant confidences (last layer weights 0, bias c) give exact
 // values; c ≡ 1 is the standard mean above, and a voxel seen by one sensor keeps its data.
 TEST(SemanticFusionNet, LearnedFusionIsTheConfidenceWeightedAverage) {

@@ -6,6 +6,9 @@
 #include "common/wall_dataset.h"
 #include "core/error.h"
 
+#include "io/result_summary.h"
+#include "sim/simulated_dataset.h"
+#include <filesystem>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -68,6 +71,44 @@ TEST(ConfidenceStats, OverObservedVoxelsOnly) {
   EXPECT_EQ(none.observed_voxels, 0);
   EXPECT_EQ(none.mean_observed, 0.0);
   EXPECT_EQ(none.max, 0.f);
+}
+
+// --weighting end to end: a standard model fuses with the hand-crafted weights (recorded in
+// summary.json), a learned one refuses them before any fusing.
+TEST(ReconstructToDirectory, HandCraftedWeightingForStandardModelsOnly) {
+  test::TempDir dir;
+  sim::SimulationOptions o;
+  o.seed = 3;
+  o.frames = 8;
+  o.width = 64;
+  o.height = 48;
+  o.voxel_size_m = 0.2;
+  o.sensors = {"kinect", "noisy-kinect"};
+  const sim::SimulatedScene s = sim::simulateScene(o, sim::sensorSpecs(o), 0);
+  nn::ModelConfig c;
+  c.labels = s.dataset.labels;
+  c.sensors = {"kinect", "noisy-kinect"};
+  c.iterations = 2;
+  c.voxel_size_m = 0.2;
+  nn::ReconstructionModel standard = nn::ReconstructionModel::create(c, 0);
+  ReconstructRequest r;
+  r.weighting = FusionWeighting::kInverseVariance;
+  const std::string out = (dir.path() / "standard").string();
+  std::filesystem::create_directories(out);
+  reconstructToDirectory(standard, "standard.pt", s.dataset, r, {"test", "auto"}, out, {});
+  EXPECT_EQ(io::readSummary(out).at("weighting"), "inverse-variance");
+
+  c.fusion = nn::SensorFusion::kLearned;
+  nn::ReconstructionModel learned = nn::ReconstructionModel::create(c, 0);
+  const std::string out2 = (dir.path() / "learned").string();
+  std::filesystem::create_directories(out2);
+  try {
+    reconstructToDirectory(learned, "learned.pt", s.dataset, r, {"test", "auto"}, out2, {});
+    FAIL() << "a learned model took hand-crafted weights";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("learned.pt"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(out2 + "/summary.json"));
 }
 
 }  // namespace

@@ -92,6 +92,24 @@ TEST(SensorModels, KinectAxialSigmaFormula) {
   EXPECT_TRUE(std::isfinite(kinectAxialSigma(1.0, M_PI / 2)));
 }
 
+// The noise models hand-crafted weightings assume (pipeline/fusion_weights.h).
+TEST(SensorModels, DepthSigmaOfEachModel) {
+  EXPECT_DOUBLE_EQ(depthSigma("kinect", 2.0, 292.5, 0), 0.0012 + 0.0019 * 2.56);
+  EXPECT_DOUBLE_EQ(depthSigma("noisy-kinect", 2.0, 292.5, 0), depthSigma("kinect", 2.0, 292.5, 0));
+  EXPECT_DOUBLE_EQ(depthSigma("stereo-sgbm", 2.0, 292.5, 0.12), 4.0 * 0.5 / (292.5 * 0.12));
+  EXPECT_DOUBLE_EQ(depthSigma("stereo-bm", 1.0, 100, 0.1), 0.05);
+  EXPECT_DOUBLE_EQ(depthSigma("mono", 3.0, 292.5, 0), 0.15);
+  EXPECT_DOUBLE_EQ(depthSigma("tof", 2.0, 292.5, 0), 0.02);
+  EXPECT_DOUBLE_EQ(depthSigma("perfect", 5.0, 292.5, 0), 1e-3);
+  EXPECT_THROW(depthSigma("stereo-sgbm", 2.0, 292.5, 0), std::invalid_argument);  // no baseline
+  try {
+    depthSigma("real", 1.0, 500, 0);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'real'"), std::string::npos) << e.what();
+  }
+}
+
 // The calibration itself: the pre-quantisation σ from the table, rounded, has the target std at
 // every phase, across the range of targets the Kinect curve asks for (≥ 0.5 step).
 TEST(SensorModels, PreQuantisationSigmaGivesTargetStdAfterRounding) {

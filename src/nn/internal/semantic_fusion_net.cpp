@@ -120,14 +120,22 @@ torch::Tensor SemanticFusionNetImpl::fuse(const std::vector<SensorTensors>& sens
   // standard fusion, and confidences re-weight sensors without shrinking the data term
   // (docs/model.md and docs/results.md compare this with dividing by the sensor count).
   // Where every observing confidence is 0 the voxel gets no data (f → 0 continuously).
+  // Hand-crafted weights (SensorTensors::weight) replace the indicator of standard fusion.
   const bool learned = config_.fusion == SensorFusion::kLearned;
+  bool weighted = false;
   torch::Tensor f, total;
   for (size_t s = 0; s < sensors.size(); ++s) {
     const SensorTensors& sensor = sensors[s];
     torch::Tensor term = sensor.data_term, weight;
     if (learned) {
+      if (sensor.weight.defined())
+        throw std::invalid_argument("a learned-confidence model computes its own sensor weights");
       weight = confidence(s, sensor);
       if (confidences) confidences->push_back(weight);
+      term = weight * term;
+    } else if (sensor.weight.defined()) {
+      weighted = true;
+      weight = sensor.weight.to(term.scalar_type());
       term = weight * term;
     } else {
       weight = (sensor.count > 0).to(term.scalar_type());
@@ -135,7 +143,8 @@ torch::Tensor SemanticFusionNetImpl::fuse(const std::vector<SensorTensors>& sens
     f = f.defined() ? f + term : term;
     total = total.defined() ? total + weight : weight;
   }
-  return f / total.clamp_min(learned ? kMinTotalConfidence : 1.0);
+  // Unobserved voxels have total 0 (and f 0): any positive floor keeps them at f = 0.
+  return f / total.clamp_min(learned ? kMinTotalConfidence : weighted ? 1e-12 : 1.0);
 }
 
 void SemanticFusionNetImpl::setStandardSensors(const std::vector<std::string>& sensors) {

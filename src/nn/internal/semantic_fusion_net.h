@@ -17,6 +17,9 @@ struct SensorTensors {
   torch::Tensor data_term;  ///< [N, K, D, H, W], mean data term (0 where unobserved)
   torch::Tensor features;   ///< [N, 13, D, H, W] raw features; undefined for standard models
   torch::Tensor count;      ///< [N, 1, D, H, W] observation count n_s
+  /// [N, 1, D, H, W] hand-crafted fusion weights replacing standard fusion's observed
+  /// indicator (core::SensorVolumes::weight); undefined: the model's own fusion.
+  torch::Tensor weight;
 };
 
 /// 13 → 100 → 50 → 20 → 10 → 1 (fewer inputs for feature-group ablations), ReLU after every
