@@ -25,6 +25,7 @@ struct FuseArgs {
   double band_voxels = 2.0;
   double max_depth_m = 0;
   int frame_step = 1;
+  bool split_views = false;
   std::vector<std::string> sensors;
   std::vector<double> bounds;
   int threads = 0;
@@ -49,6 +50,10 @@ void runFuse(const FuseArgs& a, const std::string& command_line) {
   opt.integrator.max_depth_m = a.max_depth_m;
   opt.features = a.features;
   opt.frame_step = a.frame_step;
+  if (a.split_views) {
+    if (a.sensors.size() < 2) throw std::invalid_argument("--split-views needs two or more --sensors");
+    opt.split_views = a.sensors;
+  }
   if (!a.bounds.empty())
     opt.bounds_m = std::make_pair(Eigen::Vector3d(a.bounds[0], a.bounds[1], a.bounds[2]),
                                   Eigen::Vector3d(a.bounds[3], a.bounds[4], a.bounds[5]));
@@ -102,6 +107,9 @@ Examples:
       ->delimiter(',');
   cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_flag("--split-views", args->split_views,
+                "The --sensors split each trajectory: the i-th of n fuses only the i-th of n consecutive "
+                "parts of its frames (the paper's \"half\" rows)");
   cmd->add_option("--max-depth", args->max_depth_m, "Ignore depth beyond this (metres, 0 = no limit)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)")
@@ -115,6 +123,7 @@ Examples:
     std::ostringstream extra;
     extra << " --voxel-size " << args->voxel_size_m << " --band " << args->band_voxels;
     if (args->frame_step != 1) extra << " --frame-step " << args->frame_step;
+    if (args->split_views) extra << " --split-views";
     runFuse(*args, line + extra.str());
   });
 }

@@ -28,6 +28,7 @@ struct ReconstructArgs {
   int tile = 0;
   int margin = nn::kDefaultTileMargin;
   std::string weighting = "model";
+  bool split_views = false;
   int threads = 0;
   bool force = false;
   bool quiet = false;
@@ -47,6 +48,7 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   request.tile_voxels = a.tile;
   request.margin_voxels = a.margin;
   request.weighting = pipeline::parseFusionWeighting(a.weighting);
+  request.split_views = a.split_views;
   TerminalProgress progress(!a.quiet);
   const pipeline::ReconstructReport r = pipeline::reconstructToDirectory(
       model, model_path, dataset, request, {command_line, a.format}, staging.path().string(),
@@ -92,6 +94,9 @@ Examples:
       ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet"}))->capture_default_str();
   cmd->add_option("--tile", args->tile, "Tile size in x/y (voxels; 0: automatic from memory)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--margin", args->margin, "Tile overlap on every side (voxels)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_flag("--split-views", args->split_views,
+                "The model's sensors split each trajectory: the i-th of n fuses only the i-th of n "
+                "consecutive parts of its frames (the paper's \"half\" rows)");
   cmd->add_option("--weighting", args->weighting,
                   "Sensor weights where several observe a voxel: the model's own, or hand-crafted for a "
                   "standard model: inverse-variance (1/sigma_z(D)^2 of each sensor's noise model), "

@@ -3,6 +3,7 @@
 #include "core/timer.h"
 #include "fusion/scene_bounds.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -43,6 +44,14 @@ SceneGrid chooseSceneGrid(const core::Dataset& dataset,
   return out;
 }
 
+std::pair<size_t, size_t> viewRange(const DatasetFusionOptions& options, const std::string& sensor, size_t frames) {
+  const auto& parts = options.split_views;
+  const auto it = std::find(parts.begin(), parts.end(), sensor);
+  if (it == parts.end()) return {0, frames};
+  const size_t i = static_cast<size_t>(it - parts.begin()), n = parts.size();
+  return {frames * i / n, frames * (i + 1) / n};
+}
+
 DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptions& options,
                           const ProgressFn& progress) {
   if (options.frame_step < 1) throw std::invalid_argument("the frame step must be at least 1");
@@ -70,9 +79,10 @@ DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptio
   for (size_t s = 0; s < streams.size(); ++s) {
     const core::Stopwatch clock;
     const std::string& name = out.sensor_names[s];
+    const auto [first, end] = viewRange(options, name, streams[s]->size());
     out.fuser->integrateStream(s, *streams[s], [&](size_t done, size_t total) {
       if (progress) progress(name, done, total);
-    }, static_cast<size_t>(options.frame_step));
+    }, static_cast<size_t>(options.frame_step), first, end);
     out.integrate_seconds.push_back(clock.seconds());
   }
   return out;

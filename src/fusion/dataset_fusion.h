@@ -27,7 +27,14 @@ struct DatasetFusionOptions {
   /// Fuse frames 0, k, 2k, … of every sensor (k ≥ 1): the paper's protocol takes the inputs
   /// from every 10th view and the ground truth from all (docs/metrics.md).
   int frame_step = 1;
+  /// Sensors that split the trajectory between them (the paper's "half" rows): the i-th of the
+  /// n listed fuses only the i-th of n consecutive, equal parts of its frames (then every
+  /// frame_step-th of those); sensors not listed fuse all their frames. Empty: no split.
+  std::vector<std::string> split_views;
 };
+
+/// The frames [first, end) of a sensor with `frames` frames under options.split_views.
+std::pair<size_t, size_t> viewRange(const DatasetFusionOptions& options, const std::string& sensor, size_t frames);
 
 /// Progress of a long run: `stage` names what is being done ("bounds", sensor name), `done`
 /// of `total` units.

@@ -3,6 +3,7 @@
 #include "core/memory.h"
 #include "fusion/labelling.h"
 
+#include <algorithm>
 #include <future>
 #include <stdexcept>
 
@@ -57,17 +58,18 @@ IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const core::Fr
 
 void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorStream& stream,
                                        const std::function<void(size_t, size_t)>& progress,
-                                       size_t frame_step) {
+                                       size_t frame_step, size_t first, size_t end) {
   if (frame_step < 1) throw std::invalid_argument("integrateStream: the frame step must be at least 1");
-  const size_t used = (stream.size() + frame_step - 1) / frame_step;
+  end = std::min(end, stream.size());
+  const size_t used = first < end ? (end - first + frame_step - 1) / frame_step : 0;
   // Decode the next frame while this one is integrated: loading (PNG decoding) costs about as
   // much as integrating.
   std::future<core::Frame> next;
-  if (used > 0) next = std::async(std::launch::async, [&] { return stream.load(0); });
+  if (used > 0) next = std::async(std::launch::async, [&stream, first] { return stream.load(first); });
   for (size_t n = 0; n < used; ++n) {
     const core::Frame frame = next.get();
     if (n + 1 < used)
-      next = std::async(std::launch::async, [&stream, i = (n + 1) * frame_step] { return stream.load(i); });
+      next = std::async(std::launch::async, [&stream, i = first + (n + 1) * frame_step] { return stream.load(i); });
     integrate(sensor_index, frame, stream.info().intrinsics, stream.info().stereo_baseline_m);
     if (progress) progress(n + 1, used);
   }

@@ -9,6 +9,7 @@
 #include "fusion/feature_extractor.h"
 #include "fusion/semantic_tsdf_integrator.h"
 
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -35,10 +36,12 @@ class MultiSensorFuser {
   IntegrationStats integrate(size_t sensor_index, const core::Frame& frame,
                              const core::PinholeIntrinsics& intrinsics,
                              double stereo_baseline_m = 0);
-  /// Loads and integrates frames 0, k, 2k, … of `stream` (k = frame_step ≥ 1);
-  /// `progress(done, total)` after each frame, total = the frames used.
+  /// Loads and integrates frames first, first + k, first + 2k, … before `end` of `stream`
+  /// (k = frame_step ≥ 1; end clamped to the stream's size); `progress(done, total)` after each
+  /// frame, total = the frames used.
   void integrateStream(size_t sensor_index, const core::SensorStream& stream,
-                       const std::function<void(size_t, size_t)>& progress = {}, size_t frame_step = 1);
+                       const std::function<void(size_t, size_t)>& progress = {}, size_t frame_step = 1,
+                       size_t first = 0, size_t end = SIZE_MAX);
 
   size_t numSensors() const { return names_.size(); }
   const std::string& sensorName(size_t s) const { return names_.at(s); }

@@ -29,6 +29,7 @@ std::string SceneCacheKey::fileSuffix() const {
   key << "v" << kSceneCacheVersion << "-vs" << voxel_size_m << "-b" << band_voxels
       << (features ? "-f" : "");
   if (frame_step != 1) key << "-k" << frame_step;
+  if (view_parts > 1) key << "-p" << view_part << "of" << view_parts;
   return key.str();
 }
 

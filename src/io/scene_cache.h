@@ -18,7 +18,10 @@ struct SceneCacheKey {
   double band_voxels = 2.0;
   bool features = false;
   int frame_step = 1;
-  /// Part of every file name: "v1-vs0.05-b2-f" ("-k10" appended for a frame step of 10). Bumped (kSceneCacheVersion) when the fusion or
+  /// The part of the trajectory the sensor fuses when sensors split it (view_part of view_parts).
+  int view_part = 0, view_parts = 1;
+  /// Part of every file name: "v1-vs0.05-b2-f" ("-k10" appended for a frame step of 10, "-p1of2"
+  /// for the second of two view parts). Bumped (kSceneCacheVersion) when the fusion or
   /// feature definitions change, so that stale caches are recomputed rather than reused.
   std::string fileSuffix() const;
 };

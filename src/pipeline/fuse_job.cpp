@@ -87,6 +87,7 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   summary["band_m"] = fuser.integrator().bandMetres(fuser.grid().voxel_size_m);
   summary["max_depth_m"] = options.integrator.max_depth_m;
   summary["frame_step"] = options.frame_step;
+  summary["split_views"] = options.split_views;
   summary["features"] = options.features;
   summary["fusion"] = "uniform mean of the per-sensor normalised data terms; labels = argmin";
   // `fuse` makes no random choice; the field is kept so that every output records its seed.

@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "io/scene_cache.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
@@ -27,6 +28,7 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
   options.integrator.band_voxels = settings.band_voxels;
   options.features = settings.features;
   options.frame_step = settings.frame_step;
+  options.split_views = settings.split_views;
   options.grid = fusion::chooseSceneGrid(dataset, with_frames, options, progress).grid;
 
   core::SceneVolumes scene;
@@ -34,8 +36,17 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
   scene.labels = dataset.labels;
   if (dataset.ground_truth && dataset.ground_truth->grid == scene.grid) scene.ground_truth = dataset.ground_truth;
   const int K = scene.labels.numLabels();
-  const io::SceneCacheKey key{settings.voxel_size_m, settings.band_voxels, settings.features,
-                              settings.frame_step};
+  const io::SceneCacheKey scene_key{settings.voxel_size_m, settings.band_voxels, settings.features,
+                                    settings.frame_step};
+  auto cacheKey = [&](const std::string& sensor) {  // the sensor's own view part
+    io::SceneCacheKey key = scene_key;
+    const auto it = std::find(settings.split_views.begin(), settings.split_views.end(), sensor);
+    if (it != settings.split_views.end()) {
+      key.view_part = static_cast<int>(it - settings.split_views.begin());
+      key.view_parts = static_cast<int>(settings.split_views.size());
+    }
+    return key;
+  };
 
   // Slots in the caller's order: cached or frameless sensors now, the others after fusing.
   std::vector<std::optional<core::SensorVolumes>> slots(sensors.size());
@@ -45,7 +56,7 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
                    sensors[i].c_str(), dataset.root.c_str());
       slots[i] = core::SensorVolumes::unobserved(sensors[i], scene.grid, K, settings.features);
     } else if (!cache_dir.empty()) {
-      slots[i] = io::readSensorCache(io::sceneCachePath(cache_dir, sensors[i], key), scene.grid,
+      slots[i] = io::readSensorCache(io::sceneCachePath(cache_dir, sensors[i], cacheKey(sensors[i])), scene.grid,
                                      sensors[i], K, settings.features);
     }
   }
@@ -56,7 +67,7 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
     const fusion::DatasetFusion fused = fusion::fuseDataset(dataset, options, progress);
     slots[i] = std::move(fusion::sceneVolumes(*fused.fuser, scene.labels).sensors.front());
     if (!cache_dir.empty())
-      io::writeSensorCache(io::sceneCachePath(cache_dir, sensors[i], key), scene.grid, *slots[i], K);
+      io::writeSensorCache(io::sceneCachePath(cache_dir, sensors[i], cacheKey(sensors[i])), scene.grid, *slots[i], K);
   }
   for (auto& slot : slots) scene.sensors.push_back(std::move(*slot));
   scene.validate();

@@ -18,6 +18,8 @@ struct ModelInputSettings {
   double band_voxels = 2.0;
   bool features = true;  ///< learned-confidence models need them
   int frame_step = 1;    ///< fuse every k-th frame (fusion::DatasetFusionOptions::frame_step)
+  /// Sensors splitting the trajectory between them (fusion::DatasetFusionOptions::split_views).
+  std::vector<std::string> split_views;
 };
 
 /// Fuses `sensors` of `dataset` on the grid fusion::chooseSceneGrid picks (the ground truth's

@@ -125,6 +125,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   // Learned confidences take the features; hand-crafted weights the mean depths fused with them.
   settings.features = config.fusion == nn::SensorFusion::kLearned || hand_crafted;
   settings.frame_step = request.frame_step;
+  if (request.split_views) settings.split_views = config.sensors;
   const core::Stopwatch fusing;
   const fusion::ProgressFn fuse_progress = [&](const std::string& stage, size_t done, size_t n) {
     if (progress.stage) progress.stage("fuse " + stage, done, n);
@@ -165,6 +166,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   summary["sensors"] = config.sensors;
   summary["frame_step"] = request.frame_step;
   summary["weighting"] = toString(request.weighting);
+  summary["split_views"] = settings.split_views;
   summary["tiles"] = {{"count", r.tiles}, {"tile_voxels", r.tile_voxels}, {"margin_voxels", r.margin_voxels}};
   summary["confidences"] = confidences;
   summary["meshes"] = meshes;

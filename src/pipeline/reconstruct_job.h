@@ -49,6 +49,8 @@ struct ReconstructRequest {
   int margin_voxels = nn::kDefaultTileMargin;
   /// Hand-crafted sensor weights for a standard-fusion model (pipeline/fusion_weights.h).
   FusionWeighting weighting = FusionWeighting::kModel;
+  /// The model's sensors split each trajectory (fusion::DatasetFusionOptions::split_views).
+  bool split_views = false;
 };
 
 struct ReconstructReport {

@@ -135,6 +135,31 @@ TEST(FuseDataset, SceneVolumesAreTheFusersMeanDataTermsCountsAndFeatures) {
   EXPECT_NO_THROW(v.validate());
 }
 
+// The paper's "half" rows: sensors splitting the trajectory fuse consecutive parts of it.
+TEST(FuseDataset, SplitViewsGiveEachSensorItsPartOfTheFrames) {
+  core::Dataset ds;
+  ds.labels.classes = {"wall"};
+  auto loads = std::make_shared<std::atomic<int>>(0);
+  test::addWallSensor(ds, "a", 10, 2.0, loads);
+  test::addWallSensor(ds, "b", 10, 2.0, loads);
+  test::addWallSensor(ds, "c", 10, 2.0, loads);
+  DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  o.bounds_m = std::make_pair(Eigen::Vector3d(-1.5, -1, 0), Eigen::Vector3d(1.5, 1, 2.5));
+  o.split_views = {"b", "a"};  // b the first half, a the second, c all its frames
+  EXPECT_EQ(viewRange(o, "b", 10), (std::pair<size_t, size_t>{0, 5}));
+  EXPECT_EQ(viewRange(o, "a", 10), (std::pair<size_t, size_t>{5, 10}));
+  EXPECT_EQ(viewRange(o, "c", 10), (std::pair<size_t, size_t>{0, 10}));
+  o.frame_step = 2;  // then every 2nd of the part: a 5, 7, 9 and b 0, 2, 4
+  const DatasetFusion run = fuseDataset(ds, o);
+  EXPECT_EQ(run.fuser->framesIntegrated(0), 3);
+  EXPECT_EQ(run.fuser->framesIntegrated(1), 3);
+  EXPECT_EQ(run.fuser->framesIntegrated(2), 5);
+  EXPECT_EQ(loads->load(), 11);
+  o.split_views = {"a", "b", "c"};  // 10 frames in thirds: 0–2, 3–5, 6–9
+  EXPECT_EQ(viewRange(o, "c", 10), (std::pair<size_t, size_t>{6, 10}));
+}
+
 TEST(FuseDataset, FrameStepFusesEveryKthFrame) {
   core::Dataset ds;
   ds.labels.classes = {"wall"};
