@@ -51,6 +51,9 @@ void addTrainingOptions(CLI::App& cmd, nn::TrainingOptions& o, TrainingChoices& 
   cmd.add_option("--band", o.band_voxels, "Fusion band half-width (voxels)")->check(CLI::PositiveNumber)->capture_default_str();
   cmd.add_option("--frame-step", o.frame_step, "Fuse every k-th frame of each scene (the paper's protocol: 10)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd.add_flag("--split-views", o.split_views,
+               "The --sensors split each trajectory: the i-th of n fuses only the i-th of n consecutive "
+               "parts of its frames (the paper's \"half\" rows)");
   cmd.add_option("--target", c.target, "Loss target: full (completion) or visible ground truth")
       ->check(CLI::IsMember({"full", "visible"}))->capture_default_str();
 }

@@ -158,7 +158,8 @@ nlohmann::json toJson(const TrainingOptions& o) {
           {"learning_rate", o.learning_rate}, {"free_weight", o.free_weight},
           {"lr_decay_every", o.lr_decay_every}, {"lr_decay", o.lr_decay},
           {"band_voxels", o.band_voxels}, {"seed", o.seed},
-          {"frame_step", o.frame_step}, {"target", o.visible_target ? "visible" : "full"},
+          {"frame_step", o.frame_step}, {"split_views", o.split_views},
+          {"target", o.visible_target ? "visible" : "full"},
           {"validate_every", o.validate_every}, {"checkpoint_every", o.checkpoint_every},
           {"init_from", o.init_from},     {"accumulate", o.accumulate},
           {"crop_sampling", toString(o.crop_sampling)}, {"class_weighting", toString(o.class_weighting)},
@@ -188,6 +189,7 @@ TrainingOptions trainingOptionsFromJson(const nlohmann::json& j) {
     o.band_voxels = j.at("band_voxels").get<double>();
     // Absent from checkpoints written before the paper's protocol existed: all frames, full target.
     o.frame_step = j.value("frame_step", 1);
+    o.split_views = j.value("split_views", false);
     o.visible_target = j.value("target", std::string("full")) == "visible";
     o.seed = j.at("seed").get<uint64_t>();
     o.validate_every = j.at("validate_every").get<int>();

@@ -72,6 +72,9 @@ struct TrainingOptions {
   double band_voxels = 2.0;
   /// Fuse every k-th frame of each training scene (the paper's protocol: k = 10).
   int frame_step = 1;
+  /// The sensors split each trajectory into consecutive parts, the i-th sensor fusing the i-th
+  /// (the paper's "half" rows; the loader's concern).
+  bool split_views = false;
   /// Train against the visible ground truth (what a dense perfect trajectory observes, the
   /// paper's ScanNet protocol) instead of the full one (the loader's concern).
   bool visible_target = false;

@@ -1,7 +1,6 @@
 #include "pipeline/model_input.h"
 
 #include "core/error.h"
-#include "io/scene_cache.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -9,6 +8,16 @@
 #include <stdexcept>
 
 namespace semfuse::pipeline {
+
+io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::string& sensor) {
+  io::SceneCacheKey key{settings.voxel_size_m, settings.band_voxels, settings.features, settings.frame_step};
+  const auto it = std::find(settings.split_views.begin(), settings.split_views.end(), sensor);
+  if (it != settings.split_views.end()) {
+    key.view_part = static_cast<int>(it - settings.split_views.begin());
+    key.view_parts = static_cast<int>(settings.split_views.size());
+  }
+  return key;
+}
 
 core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
                                   const std::vector<std::string>& sensors,
@@ -36,17 +45,6 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
   scene.labels = dataset.labels;
   if (dataset.ground_truth && dataset.ground_truth->grid == scene.grid) scene.ground_truth = dataset.ground_truth;
   const int K = scene.labels.numLabels();
-  const io::SceneCacheKey scene_key{settings.voxel_size_m, settings.band_voxels, settings.features,
-                                    settings.frame_step};
-  auto cacheKey = [&](const std::string& sensor) {  // the sensor's own view part
-    io::SceneCacheKey key = scene_key;
-    const auto it = std::find(settings.split_views.begin(), settings.split_views.end(), sensor);
-    if (it != settings.split_views.end()) {
-      key.view_part = static_cast<int>(it - settings.split_views.begin());
-      key.view_parts = static_cast<int>(settings.split_views.size());
-    }
-    return key;
-  };
 
   // Slots in the caller's order: cached or frameless sensors now, the others after fusing.
   std::vector<std::optional<core::SensorVolumes>> slots(sensors.size());
@@ -56,7 +54,7 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
                    sensors[i].c_str(), dataset.root.c_str());
       slots[i] = core::SensorVolumes::unobserved(sensors[i], scene.grid, K, settings.features);
     } else if (!cache_dir.empty()) {
-      slots[i] = io::readSensorCache(io::sceneCachePath(cache_dir, sensors[i], cacheKey(sensors[i])), scene.grid,
+      slots[i] = io::readSensorCache(io::sceneCachePath(cache_dir, sensors[i], sensorCacheKey(settings, sensors[i])), scene.grid,
                                      sensors[i], K, settings.features);
     }
   }
@@ -67,7 +65,7 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
     const fusion::DatasetFusion fused = fusion::fuseDataset(dataset, options, progress);
     slots[i] = std::move(fusion::sceneVolumes(*fused.fuser, scene.labels).sensors.front());
     if (!cache_dir.empty())
-      io::writeSensorCache(io::sceneCachePath(cache_dir, sensors[i], cacheKey(sensors[i])), scene.grid, *slots[i], K);
+      io::writeSensorCache(io::sceneCachePath(cache_dir, sensors[i], sensorCacheKey(settings, sensors[i])), scene.grid, *slots[i], K);
   }
   for (auto& slot : slots) scene.sensors.push_back(std::move(*slot));
   scene.validate();

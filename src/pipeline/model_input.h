@@ -5,6 +5,7 @@
 #include "core/dataset.h"
 #include "core/scene_volumes.h"
 #include "fusion/dataset_fusion.h"
+#include "io/scene_cache.h"
 
 #include <string>
 #include <vector>
@@ -21,6 +22,9 @@ struct ModelInputSettings {
   /// Sensors splitting the trajectory between them (fusion::DatasetFusionOptions::split_views).
   std::vector<std::string> split_views;
 };
+
+/// The fused-scene cache key of `sensor`'s volumes under `settings` (its view part included).
+io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::string& sensor);
 
 /// Fuses `sensors` of `dataset` on the grid fusion::chooseSceneGrid picks (the ground truth's
 /// when it has one at this voxel size; the ground truth is then attached). A named sensor

@@ -47,18 +47,19 @@ nn::TrainingScene trainingScene(const std::string& name, const core::Dataset& ds
                                 const std::string& cache) {
   const core::Grid grid = ground_truth.grid;
   const int K = ds.labels.numLabels();
-  const io::SceneCacheKey key{settings.voxel_size_m, settings.band_voxels, settings.features, settings.frame_step};
   bool complete = true;
   for (const auto& s : o.sensors)
-    complete &= io::SensorCropReader::matches(io::sceneCropsPath(cache, s, key), grid, K, settings.features);
+    complete &= io::SensorCropReader::matches(io::sceneCropsPath(cache, s, sensorCacheKey(settings, s)), grid, K,
+                                              settings.features);
   if (!complete) {
     const core::SceneVolumes fused = fuseModelInput(ds, o.sensors, settings, cache);
     if (!(fused.grid == grid)) throw std::invalid_argument(ds.root + ": fused on another grid than its ground truth's");
-    for (const auto& v : fused.sensors) io::writeSensorCrops(io::sceneCropsPath(cache, v.name, key), grid, v, K);
+    for (const auto& v : fused.sensors)
+      io::writeSensorCrops(io::sceneCropsPath(cache, v.name, sensorCacheKey(settings, v.name)), grid, v, K);
   }
   std::vector<io::SensorCropReader> readers;
   for (const auto& s : o.sensors)
-    readers.emplace_back(io::sceneCropsPath(cache, s, key), grid, K, settings.features);
+    readers.emplace_back(io::sceneCropsPath(cache, s, sensorCacheKey(settings, s)), grid, K, settings.features);
   nn::TrainingScene t;
   t.name = name;
   t.grid = grid;
@@ -83,6 +84,7 @@ nn::TrainingSceneLoader trainingSceneLoader(const SceneLoadProgressFn& progress)
     ModelInputSettings settings;
     settings.band_voxels = o.band_voxels;
     settings.frame_step = o.frame_step;
+    if (o.split_views) settings.split_views = o.sensors;
     settings.features = o.fusion == nn::SensorFusion::kLearned;
     const size_t total = splits.train.size() + splits.val.size();
     size_t done = 0;

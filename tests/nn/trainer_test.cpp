@@ -219,9 +219,13 @@ TEST(TrainingOptions, StepDecayScheduleAndJsonRoundTrip) {
   EXPECT_DOUBLE_EQ(o.learningRateAt(10), 1e-3);
   EXPECT_DOUBLE_EQ(o.learningRateAt(11), 5e-4);
   EXPECT_DOUBLE_EQ(o.learningRateAt(21), 2.5e-4);
+  o.frame_step = 10;
+  o.split_views = true;
   const TrainingOptions back = trainingOptionsFromJson(toJson(o));
   EXPECT_EQ(back.lr_decay_every, 10);
   EXPECT_EQ(back.lr_decay, 0.5);
+  EXPECT_EQ(back.frame_step, 10);
+  EXPECT_TRUE(back.split_views);
   nlohmann::json old = toJson(o);  // a checkpoint from before the schedule existed
   old.erase("lr_decay_every");
   old.erase("lr_decay");
