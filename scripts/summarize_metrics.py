@@ -1,9 +1,10 @@
 """One markdown table of the metrics of several models over the same rooms.
 
-Usage: python3 scripts/summarize_metrics.py OUTDIR NAME...
+Usage: python3 scripts/summarize_metrics.py OUTDIR NAME... [--paper NAME=VALUES ...]
 Reads OUTDIR/NAME/scene_*/metrics.json (semfuse eval) and prints, per model, the mean, the
 standard deviation over rooms and the per-room range of each score: the paper's protocol
-(visible ground truth) first, then the full ground truth.
+(visible ground truth) first, then the full ground truth. --paper adds the paper's figures for a
+row in a last column, as given (e.g. "standard=0.837,1.606,0.79,0.96" for TP, distance, SA, FA).
 """
 import json
 import pathlib
@@ -26,9 +27,18 @@ def main(argv):
     if len(argv) < 3:
         sys.exit(__doc__)
     out = pathlib.Path(argv[1])
-    print("| model | rooms | " + " | ".join(h for _, h, _ in COLUMNS) + " |")
-    print("| --- | --- |" + " --- |" * len(COLUMNS))
-    for name in argv[2:]:
+    names, paper = [], {}
+    args = iter(argv[2:])
+    for a in args:
+        if a == "--paper":
+            row, _, values = next(args).partition("=")
+            paper[row] = values.replace(",", " / ")
+        else:
+            names.append(a)
+    extra = " paper (TP / dist / SA / FA) |" if paper else ""
+    print("| model | rooms | " + " | ".join(h for _, h, _ in COLUMNS) + " |" + extra)
+    print("| --- | --- |" + " --- |" * len(COLUMNS) + (" --- |" if paper else ""))
+    for name in names:
         files = sorted((out / name).glob("scene_*/metrics.json"))
         if not files:
             sys.exit(f"summarize_metrics.py: no metrics under {out / name}")
@@ -42,7 +52,7 @@ def main(argv):
             mean = statistics.fmean(values)
             spread = statistics.stdev(values) if len(values) > 1 else 0.0
             cells.append(f"{mean:.{digits}f} ± {spread:.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f})")
-        print(f"| {name} | {len(rooms)} | " + " | ".join(cells) + " |")
+        print(f"| {name} | {len(rooms)} | " + " | ".join(cells) + " |" + (f" {paper.get(name, '–')} |" if paper else ""))
 
 
 if __name__ == "__main__":

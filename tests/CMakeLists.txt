@@ -43,3 +43,8 @@ endif()
 add_test(NAME layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME report_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh $<TARGET_FILE:semfuse>)
 set_tests_properties(report_browser PROPERTIES SKIP_RETURN_CODE 77)
+# The quick profile of each experiment (experiments/): it runs and its table has every row.
+add_test(NAME experiment_kinect_noisy_kinect_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
+                 ${PROJECT_SOURCE_DIR}/experiments/kinect_noisy_kinect.sh
+                 input standard inverse-variance inverse-depth learned)
