@@ -28,4 +28,4 @@ echo "== Tiling: label agreement with untiled inference against the margin (ship
 room="$(mktemp -d)"
 trap 'rm -rf "$room"' EXIT
 "$build_dir/apps/semfuse/semfuse" simulate --scenes 1 --seed 2026 --sensors kinect --frames 100 --split 0,0,1 -q --out "$room/sim"
-"$build_dir/bench/bench_nn" --margin-curve "$here/models/default.pt" "$room/sim/scene_0000" --tile 32
+"$build_dir/bench/bench_nn" --margin-curve "$here/models/kinect.standard.pt" "$room/sim/scene_0000" --tile 32

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds (Release) and runs the main job on an embedded default: a
 # generated room seen by a simulated Kinect, reconstructed by the shipped model
-# (models/default.pt), scored against its ground truth and rendered. Results go to out/demo
+# (models/kinect.standard.pt), scored against its ground truth and rendered. Results go to out/demo
 # (replaced on every run); extra arguments are passed to `semfuse reconstruct`.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -73,7 +73,7 @@ confidence slices, links to the files).
 The whole scene is processed at once when it fits half the available memory, else in tiles
 (--tile) with --margin voxels of overlap (docs/model.md). Without --model a shipped model is used
 (models/README.md): the one trained for --sensors (models/<s1>+<s2>.learned.pt, else
-.standard.pt), else the single-sensor default (models/kinect.standard.pt, or models/default.pt).
+.standard.pt), else the single-sensor default (models/kinect.standard.pt).
 
 Examples:
   semfuse reconstruct --out out/room                          # built-in room, default model

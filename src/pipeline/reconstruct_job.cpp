@@ -62,12 +62,11 @@ std::string defaultModelPath(const std::string& models_dir, const std::vector<st
     candidates = {set + ".learned.pt", set + ".standard.pt"};
   }
   candidates.push_back("kinect.standard.pt");
-  candidates.push_back("default.pt");
   for (const auto& name : candidates) {
     const std::string path = models_dir + "/" + name;
     if (std::filesystem::exists(path)) return path;
   }
-  throw core::ModelError(models_dir + ": no shipped model (looked for " + candidates.front() + " … default.pt); give --model");
+  throw core::ModelError(models_dir + ": no shipped model (looked for " + candidates.front() + " … kinect.standard.pt); give --model");
 }
 
 SensorChoice chooseSensors(const nn::ModelConfig& model, const core::Dataset& dataset,

@@ -37,7 +37,7 @@ ConfidenceStats confidenceStats(const std::vector<float>& confidence, const std:
 
 /// The shipped model for a sensor set, from `models_dir`: "<s1>+<s2>….learned.pt", then
 /// "….standard.pt" for the sensors in the order given (when any are given), then the
-/// single-sensor default "kinect.standard.pt", then "default.pt". Throws core::ModelError
+/// single-sensor default "kinect.standard.pt". Throws core::ModelError
 /// naming the directory when none of them exists.
 std::string defaultModelPath(const std::string& models_dir, const std::vector<std::string>& sensors);
 

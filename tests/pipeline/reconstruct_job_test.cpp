@@ -50,9 +50,8 @@ TEST(DefaultModelPath, TheModelOfTheSensorSetThenTheSingleSensorDefault) {
   test::TempDir dir;
   const std::string d = dir.path().string();
   EXPECT_THROW(defaultModelPath(d, {}), core::ModelError);
-  std::ofstream(dir / "default.pt") << "x";
-  EXPECT_EQ(defaultModelPath(d, {}), d + "/default.pt");
   std::ofstream(dir / "kinect.standard.pt") << "x";
+  EXPECT_EQ(defaultModelPath(d, {}), d + "/kinect.standard.pt");
   EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect.standard.pt");
   std::ofstream(dir / "kinect+noisy-kinect.standard.pt") << "x";
   EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect+noisy-kinect.standard.pt");
