@@ -1,5 +1,6 @@
 #include "io/seven_scenes.h"
 
+#include <cstdio>
 #include <filesystem>
 
 #include "core/error.h"
@@ -46,6 +47,13 @@ core::Dataset readSevenScenes(const std::string& dir) {
     intrinsics = internal::intrinsicsFromK(internal::readMatrix(intrinsics_source, 3, 3),
                                            first.width(), first.height(), intrinsics_source);
     break;
+  }
+  if (intrinsics_source.rfind(dir + " (default", 0) == 0) {  // assumed, not read: say so
+    const std::string size = std::to_string(first.width()) + "x" + std::to_string(first.height());
+    std::fprintf(stderr,
+                 "note: %s has no camera-intrinsics.txt; assuming the 7-Scenes Kinect intrinsics "
+                 "fx = fy = 585, cx = 320, cy = 240%s\n",
+                 dir.c_str(), size == "640x480" ? "" : (" (of 640x480 images; these are " + size + ")").c_str());
   }
   intrinsics.validate(intrinsics_source);
 

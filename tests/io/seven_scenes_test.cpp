@@ -106,12 +106,18 @@ TEST(SevenScenes, FramesDirectlyInTheFolderDefaultIntrinsicsAndJpegColour) {
   // Colour of another size is resized to the depth size (nearest), as JPEG.
   fs::remove(tmp / "frame-000000.color.png");
   writeU8Image(tmp / "frame-000000.color.jpg", 2 * kW, 2 * kH, 3, [](int, int, int) { return 90; });
+  ::testing::internal::CaptureStderr();
   const core::Dataset d = readSevenScenes(tmp.path().string());
+  const std::string note = ::testing::internal::GetCapturedStderr();
   const core::PinholeIntrinsics& k = d.sensors[0].info().intrinsics;
   EXPECT_EQ(k.fx, 585);
   EXPECT_EQ(k.fy, 585);
   EXPECT_EQ(k.cx, 320);
   EXPECT_EQ(k.cy, 240);
+  // The assumption is said, once, with the images' own size (these are not 640×480).
+  EXPECT_NE(note.find("assuming the 7-Scenes Kinect intrinsics fx = fy = 585, cx = 320, cy = 240"), std::string::npos)
+      << note;
+  EXPECT_NE(note.find(std::to_string(kW) + "x" + std::to_string(kH)), std::string::npos) << note;
   const core::Frame f = d.sensors[0].load(0);
   ASSERT_EQ(f.color.width(), kW);
   ASSERT_EQ(f.color.height(), kH);
