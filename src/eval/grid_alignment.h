@@ -8,9 +8,11 @@
 
 namespace semfuse::eval {
 
-/// Nearest-voxel resampling of `values` (one per voxel of `from`) onto `to`, which must have the
-/// same voxel size (std::invalid_argument otherwise, naming both); voxels of `to` outside
-/// `from` get `fill`. Origins are matched to the nearest whole voxel.
+/// Nearest-voxel resampling of `values` (one per voxel of `from`) onto `to`: each voxel of `to`
+/// takes the value of the `from` voxel nearest to its centre (any two voxel sizes: a 5 cm
+/// prediction scored on a 2 cm ground truth); voxels of `to` outside `from` get `fill`. With equal
+/// voxel sizes, origins are matched to the nearest whole voxel. Throws std::invalid_argument for
+/// a size mismatch of `values`.
 template <typename T>
 std::vector<T> resampleToGrid(const std::vector<T>& values, const core::Grid& from,
                               const core::Grid& to, T fill);

@@ -28,7 +28,7 @@ struct Evaluation {
 };
 
 /// Reads result_dir's summary.json and volumes.npz (a `fuse` or `reconstruct` output), brings
-/// its labels and observed voxels onto the ground truth's grid (same voxel size), and measures
+/// its labels and observed voxels onto the ground truth's grid (nearest voxel, any voxel size), and measures
 /// the volume metrics against the full ground truth and, where the dataset has its visibility
 /// mask, against the visible one (keys *_visible), and the occupancy-surface mesh metrics. Throws std::invalid_argument when
 /// the dataset has no ground truth or other classes, core::IoError naming a malformed file.
