@@ -66,7 +66,7 @@ Examples:
   cmd->add_option("--pred,-p", args->pred, "Result directory (volumes.npz + summary.json)")->required();
   cmd->add_option("--gt,-g", args->gt, "Dataset with ground truth (native directory or builtin:room)")->required();
   cmd->add_option("--format", args->format, "Layout of --gt")
-      ->check(CLI::IsMember({"auto", "native"}))->capture_default_str();
+      ->check(CLI::IsMember({"auto", "native", "nyu"}))->capture_default_str();
   cmd->add_option("--out,-o", args->out, "Metrics JSON (default: PRED/metrics.json)");
   cmd->add_option("--threshold", args->threshold_m, "Distance threshold of the mesh F-score (m)")
       ->check(CLI::PositiveNumber)->capture_default_str();

@@ -99,7 +99,7 @@ Examples:
   cmd->add_option("--sensors", args->sensors, "Comma-separated sensor names (default: all)")
       ->delimiter(',');
   cmd->add_option("--format", args->format, "Dataset layout")
-      ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet"}))
+      ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet", "nyu"}))
       ->capture_default_str();
   cmd->add_option("--bounds", args->bounds,
                   "Scene box xmin,ymin,zmin,xmax,ymax,zmax in world metres (default: the "

@@ -91,7 +91,7 @@ Examples:
   cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
   cmd->add_option("--format", args->format, "Dataset layout")
-      ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet"}))->capture_default_str();
+      ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet", "nyu"}))->capture_default_str();
   cmd->add_option("--tile", args->tile, "Tile size in x/y (voxels; 0: automatic from memory)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--margin", args->margin, "Tile overlap on every side (voxels)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_flag("--split-views", args->split_views,

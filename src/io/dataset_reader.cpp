@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "io/internal/files.h"
 #include "io/native_dataset.h"
+#include "io/nyu_sscnet.h"
 #include "io/scannet.h"
 #include "io/seven_scenes.h"
 #include "io/tum.h"
@@ -23,6 +24,7 @@ struct FormatEntry {
 constexpr FormatEntry kFormats[] = {{DatasetFormat::kAuto, "auto"},
                                     {DatasetFormat::kNative, "native"},
                                     {DatasetFormat::kSevenScenes, "7scenes"},
+                                    {DatasetFormat::kNyuSscnet, "nyu"},
                                     {DatasetFormat::kTum, "tum"},
                                     {DatasetFormat::kScanNet, "scannet"}};
 
@@ -63,11 +65,12 @@ DatasetFormat detectDatasetFormat(const std::string& path) {
     return DatasetFormat::kTum;
   if (internal::isDirectory(p / "intrinsic") && internal::isDirectory(p / "depth"))
     return DatasetFormat::kScanNet;
+  if (isNyuSscnet(path)) return DatasetFormat::kNyuSscnet;
   throw core::IoError(path,
                       "unrecognised dataset layout: expected dataset.json (native), "
                       "frame-XXXXXX.depth.png here or in rgbd-frames/ (7-Scenes), depth.txt and "
-                      "groundtruth.txt (TUM), intrinsic/ and depth/ (ScanNet export) or a .sens "
-                      "file (ScanNet)");
+                      "groundtruth.txt (TUM), intrinsic/ and depth/ (ScanNet export), a .sens "
+                      "file (ScanNet) or depth.png, labels13.png and gt_volume.npz (NYU + SSCNet)");
 }
 
 core::Dataset openDataset(const std::string& path, DatasetFormat format) {
@@ -81,6 +84,8 @@ core::Dataset openDataset(const std::string& path, DatasetFormat format) {
       return readTum(path);
     case DatasetFormat::kScanNet:
       return internal::isFile(path) ? readScanNetSens(path) : readScanNetExport(path);
+    case DatasetFormat::kNyuSscnet:
+      return readNyuSscnet(path);
     case DatasetFormat::kAuto:
       break;
   }

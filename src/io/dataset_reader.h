@@ -7,15 +7,16 @@
 
 namespace semfuse::io {
 
-enum class DatasetFormat { kAuto, kNative, kSevenScenes, kTum, kScanNet };
+enum class DatasetFormat { kAuto, kNative, kSevenScenes, kTum, kScanNet, kNyuSscnet };
 
-/// Parses "auto", "native", "7scenes", "tum", "scannet"; throws std::invalid_argument otherwise.
+/// Parses "auto", "native", "7scenes", "tum", "scannet", "nyu"; throws std::invalid_argument otherwise.
 DatasetFormat parseDatasetFormat(const std::string& name);
 std::string formatName(DatasetFormat format);
 
 /// Detects the layout of `path` (a directory, or a ScanNet `.sens` file): native if it holds
 /// dataset.json; 7-Scenes if it (or its rgbd-frames/) holds frame-*.depth.png; TUM if it holds
-/// depth.txt and groundtruth.txt; ScanNet if it holds intrinsic/ and depth/ or is a .sens file.
+/// depth.txt and groundtruth.txt; ScanNet if it holds intrinsic/ and depth/ or is a .sens file;
+/// NYU + SSCNet if it holds depth.png, labels13.png and gt_volume.npz (io/nyu_sscnet.h).
 /// Throws core::IoError naming the path when none matches.
 DatasetFormat detectDatasetFormat(const std::string& path);
 

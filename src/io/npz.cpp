@@ -464,7 +464,7 @@ void NpzWriter::write(const std::string& path) const {
   });
 }
 
-std::map<std::string, NpyArray> readNpz(const std::string& path) {
+std::map<std::string, NpyArray> readNpz(const std::string& path, const std::set<std::string>& only) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw core::IoError(path, "no such file");
   if (std::filesystem::is_directory(path, ec)) throw core::IoError(path, "is a directory");
@@ -492,6 +492,7 @@ std::map<std::string, NpyArray> readNpz(const std::string& path) {
     if (entry.size() < 4 || entry.compare(entry.size() - 4, 4, ".npy") != 0) {
       throw core::IoError(path, "entry '" + entry + "' is not a .npy array");
     }
+    if (!only.empty() && !only.count(entry.substr(0, entry.size() - 4))) continue;
     // Deflate cannot expand data by more than ~1032:1; a larger claim is a corrupt directory,
     // and believing it would attempt a huge allocation.
     if ((st.valid & ZIP_STAT_COMP_SIZE) && st.size > st.comp_size * 1100 + 4096) {

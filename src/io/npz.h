@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -74,8 +75,9 @@ class MappedNpy {
   NpyHeader header_;
 };
 
-/// Reads every array of an .npz file. Throws core::IoError naming the file if it is missing,
-/// not a zip, or holds an array that is not a little-endian C-ordered .npy.
-std::map<std::string, NpyArray> readNpz(const std::string& path);
+/// Reads every array of an .npz file, or with `only` just those arrays (others, of any dtype,
+/// are skipped unread). Throws core::IoError naming the file if it is missing, not a zip, or an
+/// array read is not a little-endian C-ordered .npy of a supported dtype.
+std::map<std::string, NpyArray> readNpz(const std::string& path, const std::set<std::string>& only = {});
 
 }  // namespace semfuse::io
