@@ -24,9 +24,9 @@ struct FormatEntry {
 constexpr FormatEntry kFormats[] = {{DatasetFormat::kAuto, "auto"},
                                     {DatasetFormat::kNative, "native"},
                                     {DatasetFormat::kSevenScenes, "7scenes"},
-                                    {DatasetFormat::kNyuSscnet, "nyu"},
                                     {DatasetFormat::kTum, "tum"},
-                                    {DatasetFormat::kScanNet, "scannet"}};
+                                    {DatasetFormat::kScanNet, "scannet"},
+                                    {DatasetFormat::kNyuSscnet, "nyu"}};
 
 bool isSensFile(const fs::path& path) {
   return internal::isFile(path) && path.extension() == ".sens";

@@ -15,12 +15,12 @@ using testing::writeText;
 
 TEST(DatasetFormat, ParsesAndNamesEveryFormat) {
   for (DatasetFormat f : {DatasetFormat::kAuto, DatasetFormat::kNative, DatasetFormat::kSevenScenes,
-                          DatasetFormat::kTum, DatasetFormat::kScanNet})
+                          DatasetFormat::kTum, DatasetFormat::kScanNet, DatasetFormat::kNyuSscnet})
     EXPECT_EQ(parseDatasetFormat(formatName(f)), f);
   EXPECT_EQ(parseDatasetFormat("7scenes"), DatasetFormat::kSevenScenes);
   EXPECT_EQ(formatName(DatasetFormat::kScanNet), "scannet");
   expectThrowContaining<std::invalid_argument>([] { parseDatasetFormat("kitti"); },
-                                               {"kitti", "auto, native, 7scenes, tum, scannet"});
+                                               {"kitti", "auto, native, 7scenes, tum, scannet, nyu"});
 }
 
 TEST(DetectDatasetFormat, RecognisesEachLayoutByItsMarkerFiles) {
