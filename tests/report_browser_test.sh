@@ -25,7 +25,7 @@ fail() { echo "report_browser: $1"; exit 1; }
 "$bin" eval --pred "$work/out" --gt "$work/sim/scene_0000" > "$work/eval.txt" || fail "eval failed"
 
 # --dump-dom prints the DOM after the load event (the page's picture check has run then).
-timeout 120 "$browser" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --enable-logging=stderr --log-level=0 \
+timeout 120 "$browser" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --user-data-dir="$work/profile" --enable-logging=stderr --log-level=0 \
     --dump-dom "file://$work/out/index.html" > "$work/dom.html" 2> "$work/browser.log" ||
   fail "chromium failed: $(grep -v dbus "$work/browser.log" | tail -3)"
 if grep -q "CONSOLE" "$work/browser.log"; then
