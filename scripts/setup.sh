@@ -24,6 +24,7 @@ packages=(
   build-essential cmake ninja-build pkg-config ccache git
   libeigen3-dev libopencv-dev libembree-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libzip-dev libnanoflann-dev
+  libtinyobjloader-dev
   libtorch-dev libopenblas0-openmp libgloo-dev
   libopen3d-dev
 )

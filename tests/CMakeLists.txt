@@ -10,7 +10,8 @@ target_include_directories(semfuse_test_common PUBLIC ${PROJECT_SOURCE_DIR}/src 
 target_link_libraries(semfuse_test_common PUBLIC semfuse_core GTest::gtest)
 target_compile_definitions(semfuse_test_common PUBLIC
   SEMFUSE_TEST_DATA_DIR="${SEMFUSE_TEST_DATA_DIR}"
-  SEMFUSE_CLI_PATH="$<TARGET_FILE:semfuse>")
+  SEMFUSE_CLI_PATH="$<TARGET_FILE:semfuse>"
+  SEMFUSE_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 
 # One test executable per module: tests/<module>/*_test.cpp.
 function(semfuse_module_tests module)

@@ -175,10 +175,29 @@ uint8_t toColor(double v, PlyType t) {
   return uint8_t(std::clamp(std::lround(v), 0l, 255l));
 }
 
-/// Reads all element data into `mesh`; throws core::IoError(path, ...).
+/// Object ids found while reading: the first of kIdProperties that the face element has
+/// (one value per triangle), else the first that the vertex element has (one per vertex).
+struct IdCapture {
+  std::string face_property, vertex_property;
+  std::vector<int64_t> triangle_ids, vertex_ids;
+};
+
+const std::vector<std::string> kIdProperties = {"object_id", "objectId", "instance_id", "label",
+                                                 "category_id", "segment_id"};
+
+/// Index of the first id property `el` has, or −1.
+int idProperty(const Element& el) {
+  for (const std::string& name : kIdProperties)
+    for (size_t p = 0; p < el.properties.size(); ++p)
+      if (!el.properties[p].is_list && el.properties[p].name == name) return int(p);
+  return -1;
+}
+
+/// Reads all element data into `mesh` (and object ids into `ids`, when given); throws
+/// core::IoError(path, ...).
 template <typename Reader>
 void readBody(Reader& in, const std::vector<Element>& elements, const std::string& path,
-              bool binary, core::TriangleMesh& mesh) {
+              bool binary, core::TriangleMesh& mesh, IdCapture* ids) {
   const auto fail = [&path](const std::string& reason) { throw core::IoError(path, reason); };
   for (const Element& el : elements) {
     const bool is_vertex = el.name == "vertex", is_face = el.name == "face";
@@ -203,6 +222,8 @@ void readBody(Reader& in, const std::vector<Element>& elements, const std::strin
     if (is_vertex && (x < 0 || y < 0 || z < 0)) fail("vertex element lacks x, y or z");
     if (is_face && indices < 0) fail("face element lacks a vertex_indices list");
     const bool colors = is_vertex && r >= 0 && g >= 0 && b >= 0;
+    const int id = ids && (is_vertex || is_face) ? idProperty(el) : -1;
+    if (id >= 0) (is_face ? ids->face_property : ids->vertex_property) = el.properties[size_t(id)].name;
     if (el.properties.empty()) continue;  // records of nothing: no data to skip
 
     // Every record takes at least this many bytes (binary) or characters (ASCII: a digit and a
@@ -268,6 +289,7 @@ void readBody(Reader& in, const std::vector<Element>& elements, const std::strin
                toColor(scalars[size_t(g)], el.properties[size_t(g)].type),
                toColor(scalars[size_t(b)], el.properties[size_t(b)].type)});
         }
+        if (id >= 0) ids->vertex_ids.push_back(int64_t(scalars[size_t(id)]));
       } else if (is_face) {
         if (polygon.size() < 3) {
           fail("face " + std::to_string(rec) + " has " + std::to_string(polygon.size()) +
@@ -280,6 +302,7 @@ void readBody(Reader& in, const std::vector<Element>& elements, const std::strin
         }
         for (size_t t = 1; t + 1 < polygon.size(); ++t) {  // fan triangulation
           mesh.triangles.emplace_back(int(polygon[0]), int(polygon[t]), int(polygon[t + 1]));
+          if (id >= 0) ids->triangle_ids.push_back(int64_t(scalars[size_t(id)]));
         }
       }
     }
@@ -347,7 +370,9 @@ void writePly(const std::string& path, const core::TriangleMesh& mesh) {
   });
 }
 
-core::TriangleMesh readPly(const std::string& path) {
+namespace {
+
+core::TriangleMesh readPlyFile(const std::string& path, IdCapture* ids) {
   std::ifstream file(path, std::ios::binary);
   if (!file) throw core::IoError(path, "cannot open: " + std::string(std::strerror(errno)));
   const std::string data((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
@@ -433,10 +458,10 @@ core::TriangleMesh readPly(const std::string& path) {
   const char* end = data.data() + data.size();
   if (format == "ascii") {
     AsciiReader in(begin, end);
-    readBody(in, elements, path, /*binary=*/false, mesh);
+    readBody(in, elements, path, /*binary=*/false, mesh, ids);
   } else {
     BinaryReader in(begin, end);
-    readBody(in, elements, path, /*binary=*/true, mesh);
+    readBody(in, elements, path, /*binary=*/true, mesh, ids);
   }
   const int64_t nv = int64_t(mesh.vertices.size());
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
@@ -448,6 +473,29 @@ core::TriangleMesh readPly(const std::string& path) {
     }
   }
   return mesh;
+}
+
+}  // namespace
+
+core::TriangleMesh readPly(const std::string& path) { return readPlyFile(path, nullptr); }
+
+PlyObjectIds readPlyObjectIds(const std::string& path) {
+  IdCapture ids;
+  PlyObjectIds out;
+  out.mesh = readPlyFile(path, &ids);
+  if (!ids.face_property.empty()) {
+    out.property = "face " + ids.face_property;
+    out.triangle_ids = std::move(ids.triangle_ids);
+  } else if (!ids.vertex_property.empty()) {
+    // A triangle takes the id two or three of its vertices share, else its first vertex's.
+    out.property = "vertex " + ids.vertex_property;
+    for (const Eigen::Vector3i& t : out.mesh.triangles) {
+      const int64_t a = ids.vertex_ids[size_t(t[0])], b = ids.vertex_ids[size_t(t[1])],
+                    c = ids.vertex_ids[size_t(t[2])];
+      out.triangle_ids.push_back(b == c ? b : a);
+    }
+  }
+  return out;
 }
 
 }  // namespace semfuse::io

@@ -28,4 +28,20 @@ struct SimulateReport {
 SimulateReport simulateToDirectory(const sim::SimulationOptions& options, const std::string& dir,
                                    bool preview, const JobProgress& progress = {});
 
+/// The files of `simulate --mesh` (io/user_scene.h).
+struct UserScene {
+  std::string mesh_path;    ///< OBJ or PLY
+  std::string labels_path;  ///< class map JSON
+  std::string poses_path;   ///< camera-to-world poses; empty: a generated trajectory
+  bool y_up = false;        ///< the mesh's (and poses') up axis is +y instead of +z
+};
+
+/// Writes the user's scene as one dataset dir/NAME (NAME from the mesh's file name) with the
+/// same files as simulateToDirectory; splits.json puts it in the test split; simulation.json
+/// records the files, the up axis and every object's class. Throws core::IoError naming the
+/// file at fault (mesh, map, poses) before anything is written to `dir`.
+SimulateReport simulateUserSceneToDirectory(const sim::SimulationOptions& options, const UserScene& user,
+                                            const std::string& dir, bool preview,
+                                            const JobProgress& progress = {});
+
 }  // namespace semfuse::pipeline

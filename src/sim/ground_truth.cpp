@@ -1,5 +1,8 @@
 #include "sim/ground_truth.h"
 
+#include "sim/internal/label_vote.h"
+#include "sim/internal/mesh_ground_truth.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -103,7 +106,7 @@ class SceneLabeller {
 
   /// Euclidean distance to the room's air, the union of the footprint boxes × [0, height].
   float distanceToAir(const Eigen::Vector3f& p) const {
-    const float dz = std::max({-p.z(), 0.0f, p.z() - scene_.height_m});
+    const float dz = std::max({scene_.floor_z_m - p.z(), 0.0f, p.z() - scene_.floor_z_m - scene_.height_m});
     float best = std::numeric_limits<float>::max();
     for (const Eigen::Vector4f& r : scene_.footprint) {
       const float dx = std::max({r[0] - p.x(), 0.0f, p.x() - r[2]});
@@ -137,6 +140,7 @@ core::LabelVolume sceneGroundTruth(const Scene& scene, const core::Grid& grid, i
   if (scene.classes.size() >= core::kUnknownLabel) {
     throw std::invalid_argument("sceneGroundTruth: too many classes for 8-bit labels");
   }
+  if (!scene.objects.empty()) return internal::meshGroundTruth(scene, grid, supersample, structure_depth_m);
   const SceneLabeller labeller(scene, grid, structure_depth_m);
   core::LabelVolume out(grid);
   const int nx = grid.dims.x(), ny = grid.dims.y(), nz = grid.dims.z();
@@ -158,10 +162,6 @@ core::LabelVolume sceneGroundTruth(const Scene& scene, const core::Grid& grid, i
       if (n == 1 || !labeller.mixed(c - half, c + half, candidates)) {
         result = labeller.label(c, candidates);
       } else {
-        // Plain majority over n³ samples (ties: occupied classes before free space before
-        // unknown). For a boundary this equals "the label at the voxel centre" up to the
-        // sampling — the convention fusion (sd at the centre) and marching cubes at 0.5 share,
-        // so observed voxels of a perfect sensor agree with the ground truth.
         counts.fill(0);
         for (int a = 0; a < n; ++a) {
           for (int b = 0; b < n; ++b) {
@@ -173,52 +173,15 @@ core::LabelVolume sceneGroundTruth(const Scene& scene, const core::Grid& grid, i
             }
           }
         }
-        int best_score = -1, best_class = -1;
-        result = core::kUnknownLabel;
-        for (int l = 0; l < int(free_label); ++l) {
-          if (counts[l] > best_score) {
-            best_score = counts[l];
-            best_class = l;
-            result = uint8_t(l);
-          }
-        }
-        if (counts[free_label] > best_score) {
-          best_score = counts[free_label];
-          result = free_label;
-        }
-        if (counts[core::kUnknownLabel] > best_score) result = core::kUnknownLabel;
-        // A class holding a third of the voxel but losing the vote may be a part thinner than
-        // a voxel split across two (a 3 cm table top at 5 cm): a candidate for the rescue below.
-        if (result != best_class && best_class >= 0 && 3 * counts[best_class] >= n * n * n) {
-          rescue[size_t(grid.index(i, j, k))] = uint8_t(best_class);
-          rescue_count[size_t(grid.index(i, j, k))] = uint16_t(counts[best_class]);
-        }
+        const internal::VoxelVote vote = internal::voteSamples(counts, n * n * n, free_label);
+        result = vote.label;
+        rescue[size_t(grid.index(i, j, k))] = vote.rescue_class;
+        rescue_count[size_t(grid.index(i, j, k))] = vote.rescue_count;
       }
       out.labels[size_t(grid.index(i, j, k))] = result;
     }
   }
-  // Rescue thin parts: a candidate takes its class only when no face neighbour already carries
-  // it by majority — true for a part that would otherwise vanish, false along the surface of a
-  // thick solid (whose inner neighbour holds the class), so surfaces do not grow — and, of two
-  // neighbouring candidates of one class (a part split across them), only the one holding more
-  // of it takes it (both on a tie): the part survives as one, at most two voxel layers.
-  const std::vector<uint8_t> majority = out.labels;
-  const int offsets[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-#pragma omp parallel for schedule(static)
-  for (int64_t v = 0; v < grid.numVoxels(); ++v) {
-    const uint8_t cls = rescue[size_t(v)];
-    if (cls == core::kUnknownLabel) continue;
-    const Eigen::Vector3i c = grid.coords(v);
-    bool keep = true;
-    for (const auto& o : offsets) {
-      const int a = c.x() + o[0], b = c.y() + o[1], e = c.z() + o[2];
-      if (!grid.contains(a, b, e)) continue;
-      const size_t nb = size_t(grid.index(a, b, e));
-      if (majority[nb] == cls) keep = false;
-      if (rescue[nb] == cls && rescue_count[nb] > rescue_count[size_t(v)]) keep = false;
-    }
-    if (keep) out.labels[size_t(v)] = cls;
-  }
+  internal::rescueThinParts(grid, rescue, rescue_count, out.labels);
   return out;
 }
 

@@ -275,12 +275,9 @@ std::pair<RenderedView, RenderedView> Renderer::renderStereo(
   return {std::move(left), std::move(right)};
 }
 
-bool Renderer::castRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float t_max,
-                       float* t_hit) const {
-  if (!origin.allFinite() || !dir.allFinite() || dir.squaredNorm() == 0 || !(t_max > 0))
-    return false;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+namespace {
+
+RTCRayHit makeRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float t_near, float t_max) {
   RTCRayHit rh;
   rh.ray.org_x = origin.x();
   rh.ray.org_y = origin.y();
@@ -288,7 +285,7 @@ bool Renderer::castRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir
   rh.ray.dir_x = dir.x();
   rh.ray.dir_y = dir.y();
   rh.ray.dir_z = dir.z();
-  rh.ray.tnear = 0.f;
+  rh.ray.tnear = t_near;
   rh.ray.tfar = t_max;
   rh.ray.time = 0.f;
   rh.ray.mask = 0xFFFFFFFFu;
@@ -296,10 +293,43 @@ bool Renderer::castRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir
   rh.ray.flags = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
+}  // namespace
+
+bool Renderer::castRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float t_max,
+                       float* t_hit) const {
+  if (!origin.allFinite() || !dir.allFinite() || dir.squaredNorm() == 0 || !(t_max > 0))
+    return false;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh = makeRay(origin, dir, 0.f, t_max);
   rtcIntersect1(impl_->rtc_scene, &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   if (t_hit) *t_hit = rh.ray.tfar;
   return true;
+}
+
+std::vector<std::pair<float, uint32_t>> Renderer::castRayAll(const Eigen::Vector3f& origin,
+                                                             const Eigen::Vector3f& dir,
+                                                             float t_max) const {
+  std::vector<std::pair<float, uint32_t>> hits;
+  if (!origin.allFinite() || !dir.allFinite() || dir.squaredNorm() == 0 || !(t_max > 0))
+    return hits;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  float t_near = 0.f;
+  while (t_near < t_max) {
+    RTCRayHit rh = makeRay(origin, dir, t_near, t_max);
+    rtcIntersect1(impl_->rtc_scene, &context, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
+    hits.emplace_back(rh.ray.tfar, rh.hit.primID);
+    // Restart just past the hit: a neighbouring triangle of the same surface (a shared edge)
+    // lies within the step and is skipped, a distinct surface never is at this spacing.
+    t_near = rh.ray.tfar + 1e-6f * std::max(1.f, rh.ray.tfar);
+  }
+  return hits;
 }
 
 }  // namespace semfuse::sim

@@ -6,7 +6,10 @@
 #include "core/pose.h"
 #include "sim/scene.h"
 
+#include <cstdint>
 #include <memory>
+#include <utility>
+#include <vector>
 
 namespace semfuse::sim {
 
@@ -47,6 +50,11 @@ class Renderer {
   /// First hit along a world ray (t in units of |dir|); false when nothing is hit within t_max.
   bool castRay(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float t_max,
                float* t_hit) const;
+
+  /// Every hit along a world ray within t_max as (t, triangle index), nearest first; hits of
+  /// one surface closer than 1e-6·|dir|·max(1, t) to the previous one are not reported twice.
+  std::vector<std::pair<float, uint32_t>> castRayAll(const Eigen::Vector3f& origin,
+                                                     const Eigen::Vector3f& dir, float t_max) const;
 
  private:
   struct Impl;

@@ -119,7 +119,7 @@ bool Solid::contains(const Eigen::Vector3f& p) const {
 }
 
 bool Scene::inAir(const Eigen::Vector3f& p) const {
-  if (!(p.z() > 0 && p.z() < height_m)) return false;
+  if (!(p.z() > floor_z_m && p.z() < floor_z_m + height_m)) return false;
   for (const Eigen::Vector4f& r : footprint) {
     if (p.x() > r[0] && p.x() < r[2] && p.y() > r[1] && p.y() < r[3]) return true;
   }

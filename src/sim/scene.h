@@ -43,6 +43,19 @@ struct Solid {
   bool contains(const Eigen::Vector3f& p) const;
 };
 
+/// One named object of a user's mesh (sim/mesh_scene.h): its triangles carry its class.
+struct MeshObject {
+  std::string name;
+  int label = 0;
+  /// Every edge shared by an even number of its triangles (after welding equal positions): it
+  /// encloses a volume, which the ground truth fills. Open surfaces label only the voxel layer
+  /// behind them (against their normal).
+  bool closed = false;
+  bool structure = false;  ///< class ceiling, floor or wall: labelled only near the air (GT)
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< area-weighted, of its triangles
+  size_t triangles = 0;
+};
+
 struct Scene {
   std::vector<std::string> classes;  ///< free space excluded (SSCNet-11 by default)
   std::vector<Material> materials;
@@ -52,10 +65,15 @@ struct Scene {
   std::vector<uint8_t> triangle_label;      ///< per triangle
   std::vector<uint16_t> triangle_material;  ///< per triangle
   /// The room's air: the footprint (a union of axis-aligned rectangles, [x0, y0, x1, y1]) from
-  /// z = 0 to z = height_m. Everything outside it is unobservable.
+  /// z = floor_z_m to floor_z_m + height_m. Everything outside it is unobservable.
   std::vector<Eigen::Vector4f> footprint;
   float height_m = 2.6f;
+  float floor_z_m = 0;
   uint64_t seed = 0;
+  /// Scenes made from a user's mesh have no solids; their objects and each triangle's object
+  /// take the solids' place (ground truth, free-space tests, look-at targets).
+  std::vector<MeshObject> objects;
+  std::vector<uint32_t> triangle_object;
 
   bool inAir(const Eigen::Vector3f& p) const;  ///< inside the room's footprint and height
   Eigen::Vector3f boundsMin() const;           ///< of the mesh

@@ -84,28 +84,28 @@ std::string sceneName(int index) {
   return buf;
 }
 
-SimulatedScene simulateScene(const SimulationOptions& options, const std::vector<SensorSpec>& specs,
-                             int index) {
+namespace {
+
+double fastestRate(const std::vector<SensorSpec>& specs) {
   double max_rate = 0;
   for (const auto& s : specs) max_rate = std::max(max_rate, s.frame_rate_hz);
-  SimulatedScene out;
-  out.name = sceneName(index);
-  out.seed = mixSeed(options.seed * 1000003ull + static_cast<uint64_t>(index));
-  auto scene = std::make_shared<const Scene>(generateRoom(out.seed));
-  auto renderer = std::make_shared<const Renderer>(*scene);
-  TrajectoryOptions topt;
-  topt.num_poses = options.frames;
-  topt.duration_s = options.frames / max_rate;
-  topt.min_pitch_deg = options.min_pitch_deg;
-  topt.max_pitch_deg = options.max_pitch_deg;
-  out.trajectory = generateTrajectory(*scene, *renderer, mixSeed(out.seed ^ 0x7472616A), topt);
-  out.scene = scene;
+  return max_rate;
+}
 
+/// The dataset of out.scene seen along out.trajectory by `specs`, with ground truth.
+void assembleDataset(const SimulationOptions& options, const std::vector<SensorSpec>& specs,
+                     std::shared_ptr<const Renderer> renderer, SimulatedScene& out) {
+  const double max_rate = fastestRate(specs);
+  const std::shared_ptr<const Scene> scene = out.scene;
   core::Dataset& ds = out.dataset;
   ds.name = out.name;
   ds.root = "generated:" + ds.name;
   ds.labels.classes = scene->classes;
-  const Eigen::Vector3d lo = scene->boundsMin().cast<double>(), hi = scene->boundsMax().cast<double>();
+  // A user's mesh gets a voxel of margin: the voxels behind its outermost surfaces (walls,
+  // floor and ceiling on the bounding box), which hold them in fusion's convention.
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(scene->objects.empty() ? 0.0 : options.voxel_size_m);
+  const Eigen::Vector3d lo = scene->boundsMin().cast<double>() - margin;
+  const Eigen::Vector3d hi = scene->boundsMax().cast<double>() + margin;
   ds.bounds_m = std::make_pair(lo, hi);
   for (size_t k = 0; k < specs.size(); ++k) {
     const SensorSpec spec = specs[k];
@@ -135,6 +135,45 @@ SimulatedScene simulateScene(const SimulationOptions& options, const std::vector
     ds.sensors.emplace_back(info, stamps, poses, loader);
   }
   ds.ground_truth = sceneGroundTruth(*scene, core::Grid::fromBounds(lo, hi, options.voxel_size_m));
+}
+
+TrajectoryOptions trajectoryOptions(const SimulationOptions& options, const std::vector<SensorSpec>& specs) {
+  TrajectoryOptions topt;
+  topt.num_poses = options.frames;
+  topt.duration_s = options.frames / fastestRate(specs);
+  topt.min_pitch_deg = options.min_pitch_deg;
+  topt.max_pitch_deg = options.max_pitch_deg;
+  return topt;
+}
+
+}  // namespace
+
+SimulatedScene simulateScene(const SimulationOptions& options, const std::vector<SensorSpec>& specs,
+                             int index) {
+  SimulatedScene out;
+  out.name = sceneName(index);
+  out.seed = mixSeed(options.seed * 1000003ull + static_cast<uint64_t>(index));
+  auto scene = std::make_shared<const Scene>(generateRoom(out.seed));
+  auto renderer = std::make_shared<const Renderer>(*scene);
+  out.trajectory = generateTrajectory(*scene, *renderer, mixSeed(out.seed ^ 0x7472616A),
+                                      trajectoryOptions(options, specs));
+  out.scene = scene;
+  assembleDataset(options, specs, renderer, out);
+  return out;
+}
+
+SimulatedScene simulateUserScene(const SimulationOptions& options, const std::vector<SensorSpec>& specs,
+                                 std::shared_ptr<const Scene> scene, const std::string& name,
+                                 std::vector<core::RigidTransform> poses) {
+  SimulatedScene out;
+  out.name = name;
+  out.seed = mixSeed(options.seed * 1000003ull);
+  auto renderer = std::make_shared<const Renderer>(*scene);
+  out.trajectory = poses.empty() ? generateTrajectory(*scene, *renderer, mixSeed(out.seed ^ 0x7472616A),
+                                                      trajectoryOptions(options, specs))
+                                 : std::move(poses);
+  out.scene = std::move(scene);
+  assembleDataset(options, specs, renderer, out);
   return out;
 }
 

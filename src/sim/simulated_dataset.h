@@ -59,6 +59,13 @@ struct SimulatedScene {
 SimulatedScene simulateScene(const SimulationOptions& options, const std::vector<SensorSpec>& specs,
                              int index);
 
+/// A user's scene (sim/mesh_scene.h) as a dataset named `name`: observed along `poses` (at
+/// the fastest sensor's rate), or along a generated trajectory of options.frames poses when
+/// `poses` is empty; sensors, seeds and ground truth as simulateScene.
+SimulatedScene simulateUserScene(const SimulationOptions& options, const std::vector<SensorSpec>& specs,
+                                 std::shared_ptr<const Scene> scene, const std::string& name,
+                                 std::vector<core::RigidTransform> poses);
+
 /// The split of options.scenes rooms: a seeded shuffle, then train / val / test by the given
 /// fractions, with at least one test room and, given three rooms or more, one validation room
 /// (unless their fraction is 0).

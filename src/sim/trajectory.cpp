@@ -1,5 +1,7 @@
 #include "sim/trajectory.h"
 
+#include "sim/mesh_scene.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -81,6 +83,7 @@ class FreeSpace {
     if (!p.allFinite() || !scene_.inAir(pf)) return false;
     for (const Solid& s : scene_.solids)
       if (s.contains(pf) || distanceToSolid(s, p) < clearance) return false;
+    if (!scene_.objects.empty() && enclosingObject(scene_, renderer_, pf) >= 0) return false;
     const auto c = static_cast<float>(clearance);
     for (const Eigen::Vector3f& d : dirs_) {
       if (!scene_.inAir(pf + c * d)) return false;
@@ -234,7 +237,9 @@ std::vector<core::RigidTransform> generateTrajectory(const Scene& scene, const R
   // Waypoints keep away from the height limits and from geometry with a margin, because the
   // spline between them bulges out a little.
   const double h_margin = 0.1 * (options.max_height_m - options.min_height_m);
-  const double wz0 = options.min_height_m + h_margin, wz1 = options.max_height_m - h_margin;
+  const double floor_z = scene.floor_z_m;
+  const double wz0 = floor_z + options.min_height_m + h_margin;
+  const double wz1 = floor_z + options.max_height_m - h_margin;
   const double waypoint_clearance = clearance + 0.1;
   const double max_length = std::max(kMinLoopLengthM, kMaxSpeedMps * options.duration_s);
   const double max_turn =
@@ -245,6 +250,8 @@ std::vector<core::RigidTransform> generateTrajectory(const Scene& scene, const R
   std::vector<Vec3> furniture;  // look-at candidates on furniture
   for (const Solid& s : scene.solids)
     if (!s.structure) furniture.push_back(s.centre.cast<double>());
+  for (const MeshObject& o : scene.objects)
+    if (!o.structure) furniture.push_back(o.centroid.cast<double>());
 
   for (int attempt = 0; attempt < kMaxPathAttempts; ++attempt) {
     // 1. A loop centre in free space and waypoints around it, in angular order, so that the
@@ -286,7 +293,7 @@ std::vector<core::RigidTransform> generateTrajectory(const Scene& scene, const R
     const double spacing = dense.total() / static_cast<double>(dense.points.size());
     bool path_ok = true;
     for (const Vec3& p : dense.points) {
-      if (p.z() < options.min_height_m || p.z() > options.max_height_m ||
+      if (p.z() < floor_z + options.min_height_m || p.z() > floor_z + options.max_height_m ||
           !free_space.isFree(p, clearance + 0.5 * spacing)) {
         path_ok = false;
         break;

@@ -12,7 +12,7 @@ namespace semfuse::sim {
 struct TrajectoryOptions {
   int num_poses = 100;
   double duration_s = 10;               ///< poses are spread evenly over this time
-  double min_height_m = 1.2, max_height_m = 1.8;
+  double min_height_m = 1.2, max_height_m = 1.8;  ///< above the scene's floor_z_m
   double min_clearance_m = 0.4;         ///< from any geometry (checked by ray casting)
   /// Pitch range (degrees, + up) of the view directions drawn where the camera looks at walls
   /// rather than furniture; hand-held scans look up at the ceiling and down at the floor. The
