@@ -60,9 +60,9 @@ void registerSimulateCommand(CLI::App& app) {
   auto args = std::make_shared<SimulateArgs>();
   CLI::App* cmd = app.add_subcommand(
       "simulate", "Generate labelled rooms observed by simulated depth sensors (native datasets)");
-  cmd->footer(R"(Sensors: perfect, kinect, noisy-kinect, stereo-bm, stereo-sgbm, mono, tof, each as
-MODEL[:WIDTHxHEIGHT][@HZ]. The trajectory is sampled at the fastest sensor's rate; --frames
-counts its frames, slower sensors see every n-th pose.
+  cmd->footer(R"(Sensors: perfect, kinect, noisy-kinect, stereo-bm, stereo-sgbm, stereo-net, mono, tof,
+each as MODEL[:WIDTHxHEIGHT][@HZ]. The trajectory is sampled at the fastest sensor's rate;
+--frames counts its frames, slower sensors see every n-th pose.
 Output: OUT/scene_NNNN/ (native dataset with ground_truth.npz, scene.ply, preview/ with
 --preview), OUT/splits.json, OUT/simulation.json. Deterministic for a seed. ground_truth.npz also
 holds `visible`: the voxels a perfect sensor sees from every pose of the trajectory, the ground

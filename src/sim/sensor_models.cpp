@@ -27,7 +27,9 @@ void requireKnownModel(const std::string& model, const char* what) {
   }
 }
 
-bool isStereo(const std::string& model) { return model == "stereo-bm" || model == "stereo-sgbm"; }
+bool isStereo(const std::string& model) {
+  return model == "stereo-bm" || model == "stereo-sgbm" || model == "stereo-net";
+}
 
 /// Classes available for confusion: the scene's, or those up to the largest label in view.
 int classCount(const core::LabelImage& labels, const Scene* scene) {
@@ -43,7 +45,7 @@ int classCount(const core::LabelImage& labels, const Scene* scene) {
 
 const std::vector<std::string>& sensorModels() {
   static const std::vector<std::string> models = {
-      "perfect", "kinect", "noisy-kinect", "stereo-bm", "stereo-sgbm", "mono", "tof"};
+      "perfect", "kinect", "noisy-kinect", "stereo-bm", "stereo-sgbm", "stereo-net", "mono", "tof"};
   return models;
 }
 
@@ -106,10 +108,14 @@ core::Frame simulateFrame(const SensorSpec& spec, const Renderer& renderer,
     const auto [left, right] = renderer.renderStereo(K, T_world_camera, spec.stereo_baseline_m);
     frame.intensity = internal::toGray(left.intensity, kImageNoiseGray, rng);
     frame.right_intensity = internal::toGray(right.intensity, kImageNoiseGray, rng);
-    frame.depth_m =
-        internal::stereoDepth(frame.intensity, frame.right_intensity, K.fx, spec.stereo_baseline_m,
-                              spec.model == "stereo-bm" ? internal::StereoAlgorithm::kBM
-                                                        : internal::StereoAlgorithm::kSGBM);
+    if (spec.model == "stereo-net") {
+      frame.depth_m = internal::simulateStereoNetDepth(left.depth_m, frame.intensity, K.fx, spec.stereo_baseline_m, rng);
+    } else {
+      frame.depth_m =
+          internal::stereoDepth(frame.intensity, frame.right_intensity, K.fx, spec.stereo_baseline_m,
+                                spec.model == "stereo-bm" ? internal::StereoAlgorithm::kBM
+                                                          : internal::StereoAlgorithm::kSGBM);
+    }
     if (!left.labels.empty()) {
       frame.labels = corruptSegmentation(left.labels, classCount(left.labels, scene), rng);
     }
@@ -161,11 +167,17 @@ double depthSigma(const std::string& model, double z_m, double focal_px, double 
     constexpr double kMatchingSigmaPx = 0.5;
     return z * z * kMatchingSigmaPx / (focal_px * baseline_m);
   }
+  if (model == "stereo-net") {
+    if (!(focal_px > 0) || !(baseline_m > 0))
+      throw std::invalid_argument("depthSigma: stereo model '" + model + "' needs a focal length and a baseline");
+    constexpr double kTexturedSigmaPx = 0.25;  // internal::StereoNetParams on textured surfaces
+    return z * z * kTexturedSigmaPx / (focal_px * baseline_m);
+  }
   if (model == "mono") return 0.05 * z;
   if (model == "tof") return 0.01 + 0.005 * z;
   if (model == "perfect") return 1e-3;
   throw std::invalid_argument("no depth noise model for sensor model '" + model +
-                              "' (known: kinect, noisy-kinect, stereo-bm, stereo-sgbm, mono, tof, perfect)");
+                              "' (known: kinect, noisy-kinect, stereo-bm, stereo-sgbm, stereo-net, mono, tof, perfect)");
 }
 
 }  // namespace semfuse::sim

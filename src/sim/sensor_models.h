@@ -16,7 +16,7 @@ namespace semfuse::sim {
 /// Per-sensor configuration; `model` picks the simulation.
 struct SensorSpec {
   std::string name;   ///< unique in a dataset
-  std::string model;  ///< perfect, kinect, noisy-kinect, stereo-bm, stereo-sgbm, mono, tof
+  std::string model;  ///< perfect, kinect, noisy-kinect, stereo-bm, stereo-sgbm, stereo-net, mono, tof
   core::PinholeIntrinsics intrinsics;
   double frame_rate_hz = 30;
   double stereo_baseline_m = 0;  ///< stereo models
@@ -36,7 +36,8 @@ double kinectAxialSigma(double z_m, double theta_rad);
 /// The depth noise σ_z(z) in metres a hand-crafted weighting assumes for a sensor `model` at
 /// normal incidence (pipeline/fusion_weights.h): kinect and noisy-kinect Nguyen's σ_z(z, 0)
 /// (noisy-kinect's outliers are not a Gaussian σ and are left out, as a hand-crafted model
-/// would); stereo-bm / stereo-sgbm z²·σ_d / (f·b) with a matching accuracy σ_d = 0.5 px;
+/// would); stereo-bm / stereo-sgbm z²·σ_d / (f·b) with a matching accuracy σ_d = 0.5 px,
+/// stereo-net with its textured-surface σ_d = 0.25 px;
 /// mono 5 % of z (its per-frame scale error); tof 1 cm + 0.5 %·z; perfect 1 mm. Throws
 /// std::invalid_argument for another model (a real sensor), naming it.
 double depthSigma(const std::string& model, double z_m, double focal_px, double baseline_m);
@@ -51,6 +52,8 @@ double kinectLateralSigmaPx(double theta_rad);
 ///   on dark and specular materials, outside 0.5–4.5 m;
 /// - noisy-kinect: kinect plus 1 % outliers N(0, (2 m)²) (reflected to stay positive);
 /// - stereo-bm / stereo-sgbm: OpenCV StereoBM / StereoSGBM on the rendered, noisy 8-bit pair;
+/// - stereo-net: learned-stereo-like (PSMNet-like) dense disparity with smooth, texture-dependent
+///   errors and edges smoothed across (the pair is rendered for the `n` feature);
 /// - mono: blurred depth with a per-frame scale error N(1, 0.05²) and a smooth bias;
 /// - tof: range noise 1 cm + 0.5 %·z and flying pixels at depth edges.
 /// The noise models themselves live in sim/internal/sensor_noise.h. Fills depth (metres,

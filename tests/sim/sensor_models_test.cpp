@@ -98,6 +98,7 @@ TEST(SensorModels, DepthSigmaOfEachModel) {
   EXPECT_DOUBLE_EQ(depthSigma("noisy-kinect", 2.0, 292.5, 0), depthSigma("kinect", 2.0, 292.5, 0));
   EXPECT_DOUBLE_EQ(depthSigma("stereo-sgbm", 2.0, 292.5, 0.12), 4.0 * 0.5 / (292.5 * 0.12));
   EXPECT_DOUBLE_EQ(depthSigma("stereo-bm", 1.0, 100, 0.1), 0.05);
+  EXPECT_DOUBLE_EQ(depthSigma("stereo-net", 1.0, 100, 0.1), 0.025);
   EXPECT_DOUBLE_EQ(depthSigma("mono", 3.0, 292.5, 0), 0.15);
   EXPECT_DOUBLE_EQ(depthSigma("tof", 2.0, 292.5, 0), 0.02);
   EXPECT_DOUBLE_EQ(depthSigma("perfect", 5.0, 292.5, 0), 1e-3);
@@ -545,7 +546,7 @@ TEST(SensorModels, EveryModelIsDeterministicForASeed) {
 }
 
 TEST(SensorModels, DefaultSpecs) {
-  EXPECT_EQ(sensorModels().size(), 7u);
+  EXPECT_EQ(sensorModels().size(), 8u);
   for (const auto& model : sensorModels()) {
     const SensorSpec spec = defaultSensorSpec(model, 640, 480);
     EXPECT_EQ(spec.name, model);
@@ -565,6 +566,8 @@ TEST(SensorModels, DefaultSpecs) {
   EXPECT_DOUBLE_EQ(small.stereo_baseline_m, 0);
   EXPECT_DOUBLE_EQ(defaultSensorSpec("stereo-sgbm").stereo_baseline_m, 0.12);
   EXPECT_DOUBLE_EQ(defaultSensorSpec("stereo-bm").frame_rate_hz, 15);
+  EXPECT_DOUBLE_EQ(defaultSensorSpec("stereo-net").stereo_baseline_m, 0.12);
+  EXPECT_DOUBLE_EQ(defaultSensorSpec("stereo-net").frame_rate_hz, 15);
   EXPECT_DOUBLE_EQ(defaultSensorSpec("mono").frame_rate_hz, 10);
   EXPECT_DOUBLE_EQ(defaultSensorSpec("tof").frame_rate_hz, 30);
   try {
@@ -704,6 +707,47 @@ TEST(SensorModels, RenderedStereoFailsOnTexturelessWalls) {
     EXPECT_GT(correct[0] / n[0], 0.7) << model;
     EXPECT_GT(correct[0] / n[0], 2 * correct[1] / n[1]) << model;
   }
+}
+
+// The learned-stereo-like model: dense on both walls (a network regresses everywhere), accurate
+// on texture, several times less so where there is none.
+TEST(SensorModels, StereoNetIsDenseWithErrorsThatGrowWithoutTexture) {
+  const Scene scene = boxRoom();
+  const Renderer renderer(scene);
+  const SensorSpec spec = defaultSensorSpec("stereo-net", 320, 240);
+  double valid[2] = {}, correct[2] = {}, abs_rel[2] = {}, n[2] = {};
+  for (int f = 0; f < 4; ++f) {
+    const auto pose = test::lookAt({0.6, 1.5 + 0.3 * f, 1.3}, {4.0, 2.0, 1.0 + 0.1 * f});
+    const RenderedView truth = renderer.render(spec.intrinsics, pose);
+    std::mt19937_64 rng(f);
+    const core::Frame frame = simulateFrame(spec, renderer, pose, rng, nullptr, &scene);
+    EXPECT_FALSE(frame.right_intensity.empty());
+    for (int v = 8; v < 232; ++v) {
+      for (int u = 8; u < 312; ++u) {
+        const uint16_t m = truth.material(u, v);
+        if (m > 1) continue;
+        // Away from depth edges, where the disparity is smoothed across on purpose.
+        const float t = truth.depth_m(u, v);
+        if (std::abs(truth.depth_m(u + 6, v) - t) > 0.02f * t || std::abs(truth.depth_m(u - 6, v) - t) > 0.02f * t ||
+            std::abs(truth.depth_m(u, v + 6) - t) > 0.02f * t || std::abs(truth.depth_m(u, v - 6) - t) > 0.02f * t)
+          continue;
+        const float z = frame.depth_m(u, v);
+        n[m] += 1;
+        valid[m] += z > 0;
+        if (z <= 0) continue;
+        correct[m] += std::abs(z - t) < 0.05 * t;
+        abs_rel[m] += std::abs(z - t) / t;
+      }
+    }
+  }
+  std::printf("stereo-net rendered room: textured valid %.3f correct %.3f mean |rel| %.4f; textureless "
+              "valid %.3f correct %.3f mean |rel| %.4f\n",
+              valid[0] / n[0], correct[0] / n[0], abs_rel[0] / valid[0], valid[1] / n[1], correct[1] / n[1],
+              abs_rel[1] / valid[1]);
+  EXPECT_GT(valid[0] / n[0], 0.99);
+  EXPECT_GT(valid[1] / n[1], 0.99);
+  EXPECT_GT(correct[0] / n[0], 0.95);
+  EXPECT_GT(abs_rel[1] / valid[1], 2.5 * abs_rel[0] / valid[0]);
 }
 
 TEST(SensorModels, KinectDropsOnTheDarkAndGlossySurfacesOfARenderedScene) {

@@ -274,6 +274,55 @@ core::GrayImage toGray(const core::Image<float>& intensity, double noise_sigma_g
   return out;
 }
 
+core::DepthImage simulateStereoNetDepth(const core::DepthImage& depth, const core::GrayImage& left,
+                                        double fx, double baseline_m, std::mt19937_64& rng,
+                                        const StereoNetParams& params) {
+  if (depth.width() != left.width() || depth.height() != left.height())
+    throw std::invalid_argument("simulateStereoNetDepth: depth and image sizes differ");
+  Random random(rng);
+  const int w = depth.width(), h = depth.height();
+  const double fb = fx * baseline_m;
+  // Disparity, blurred by normalised convolution over the hit pixels: across a depth edge the
+  // foreground's and background's disparities mix.
+  cv::Mat disparity(h, w, CV_32F, cv::Scalar(0)), valid(h, w, CV_32F, cv::Scalar(0));
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u)
+      if (depth(u, v) > 0) {
+        disparity.at<float>(v, u) = float(fb / depth(u, v));
+        valid.at<float>(v, u) = 1;
+      }
+  const double edge_sigma = std::max(0.7, params.edge_blur_px_at_640 * w / 640.0);
+  cv::Mat num, den;
+  cv::GaussianBlur(disparity, num, cv::Size(0, 0), edge_sigma, edge_sigma, cv::BORDER_REFLECT);
+  cv::GaussianBlur(valid, den, cv::Size(0, 0), edge_sigma, edge_sigma, cv::BORDER_REFLECT);
+  // Local texture: the std of the left image over a 7×7 window.
+  cv::Mat gray(h, w, CV_8U, const_cast<uint8_t*>(left.data())), g, g2, mean, mean2;
+  gray.convertTo(g, CV_32F);
+  g2 = g.mul(g);
+  cv::blur(g, mean, cv::Size(7, 7), cv::Point(-1, -1), cv::BORDER_REFLECT);
+  cv::blur(g2, mean2, cv::Size(7, 7), cv::Point(-1, -1), cv::BORDER_REFLECT);
+  // A smooth unit-variance error field: white noise low-passed and renormalised.
+  const double corr = std::max(1.0, params.error_correlation_px_at_640 * w / 640.0);
+  cv::Mat field(h, w, CV_32F);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) field.at<float>(v, u) = float(random.normal());
+  cv::GaussianBlur(field, field, cv::Size(0, 0), corr, corr, cv::BORDER_REFLECT);
+  // The std of Gaussian-filtered white noise: 1 / (2 √π σ) in 2D.
+  field *= float(2 * std::sqrt(M_PI) * corr);
+  core::DepthImage out(w, h, 1, 0.f);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      if (depth(u, v) <= 0) continue;  // nothing hit: no disparity to regress
+      const double texture = std::sqrt(std::max(0.f, mean2.at<float>(v, u) - mean.at<float>(v, u) * mean.at<float>(v, u)));
+      const double t = std::min(1.0, texture / params.texture_gray);
+      const double sigma = params.sigma_textureless_px + t * (params.sigma_textured_px - params.sigma_textureless_px);
+      const double d = num.at<float>(v, u) / den.at<float>(v, u) + sigma * field.at<float>(v, u);
+      if (d >= 1) out(u, v) = float(fb / d);
+    }
+  }
+  return out;
+}
+
 core::DepthImage simulateMonoDepth(const core::DepthImage& depth, std::mt19937_64& rng,
                                    const MonoParams& params, double* scale_out) {
   Random random(rng);

@@ -117,6 +117,23 @@ int stereoNumDisparities(double fx, double baseline_m, double min_depth_m = 0.5)
 core::DepthImage stereoDepth(const core::GrayImage& left, const core::GrayImage& right, double fx,
                              double baseline_m, StereoAlgorithm algorithm);
 
+struct StereoNetParams {
+  double sigma_textured_px = 0.25;    ///< disparity error on well-textured surfaces
+  double sigma_textureless_px = 1.0;  ///< ... where the left image has no texture to match
+  double texture_gray = 6;            ///< local intensity std (gray levels) counted as textured
+  double error_correlation_px_at_640 = 10;  ///< errors are smooth, as a network regresses them
+  double edge_blur_px_at_640 = 2.5;   ///< disparity is smoothed across depth edges
+};
+
+/// Learned-stereo-like depth (PSMNet-like, the paper's third stereo method): dense wherever the
+/// surface was hit at a disparity ≥ 1 px, including textureless walls (a network fills them
+/// from context); disparity f·b/z smoothed across depth edges (foreground and background
+/// blend, "edge fattening") plus a spatially correlated error whose std grows from
+/// sigma_textured_px to sigma_textureless_px as the left image's local texture vanishes.
+core::DepthImage simulateStereoNetDepth(const core::DepthImage& depth, const core::GrayImage& left,
+                                        double fx, double baseline_m, std::mt19937_64& rng,
+                                        const StereoNetParams& params = {});
+
 // ---- mono, ToF --------------------------------------------------------------------------
 
 struct MonoParams {
