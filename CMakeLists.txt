@@ -30,6 +30,7 @@ endif()
 
 option(SEMFUSE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SEMFUSE_BUILD_BENCH "Build the benchmarks (needs Open3D)" ON)
+option(SEMFUSE_BUILD_PYTHON "Build the Python module (needs pybind11-dev, python3-dev, python3-numpy)" ON)
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -80,6 +81,14 @@ target_compile_definitions(semfuse_pipeline PRIVATE SEMFUSE_VERSION="${PROJECT_V
 set_source_files_properties(src/nn/internal/fused_primal_dual.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 add_subdirectory(apps/semfuse)
+if(SEMFUSE_BUILD_PYTHON)
+  # Debian's interpreter, not whichever `python3` comes first on PATH (a virtualenv or pyenv
+  # without NumPy): the module is built for, and tested with, the system's Python.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  add_subdirectory(python)
+endif()
 
 if(SEMFUSE_BUILD_TESTS)
   enable_testing()

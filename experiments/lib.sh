@@ -10,10 +10,10 @@ exp_init() {  # NAME PROFILE WORKDIR
   bin="${SEMFUSE_BIN:-$here/build/apps/semfuse/semfuse}"
   work="${3:-$here/out/experiments/$exp_name-$profile}"
   case "$profile" in
-    quick)  # minutes: tiny rooms and a few training steps; checks the pipeline and the table
-      scenes_train=3; scenes_val=1; scenes_test=2; frames=40; size=(--width 160 --height 120)
-      train_common=(--iterations 5 --batch 2 --crop 16 --lr 1e-3 --validate-every 0 --checkpoint-every 3)
-      base_epochs=3; finetune_epochs=2 ;;
+    quick)  # a minute or two: tiny rooms and a few training steps; checks the pipeline and the table
+      scenes_train=2; scenes_val=1; scenes_test=1; frames=24; size=(--width 128 --height 96)
+      train_common=(--iterations 3 --batch 2 --crop 16 --lr 1e-3 --validate-every 0 --checkpoint-every 2)
+      base_epochs=2; finetune_epochs=1 ;;
     full)  # hours: the campaign's data and schedule (models/README.md, scripts/train_models.sh);
       # with WORKDIR the campaign's, its models are reused under the same names
       scenes_train=100; scenes_val=6; scenes_test=10; frames=100; size=()

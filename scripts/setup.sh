@@ -24,12 +24,12 @@ packages=(
   build-essential cmake ninja-build pkg-config ccache git
   libeigen3-dev libopencv-dev libembree-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libzip-dev libnanoflann-dev
-  libtinyobjloader-dev
+  libtinyobjloader-dev pybind11-dev python3-dev python3-numpy
   libtorch-dev libopenblas0-openmp libgloo-dev
   libopen3d-dev
 )
 # The report test opens index.html in a real headless browser.
-[ "$test_tools" -eq 1 ] && packages+=(chromium)
+[ "$test_tools" -eq 1 ] && packages+=(chromium python3-pytest)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,10 +1,11 @@
 """One markdown table of the metrics of several models over the same rooms.
 
-Usage: python3 scripts/summarize_metrics.py OUTDIR NAME... [--paper NAME=VALUES ...]
+Usage: python3 scripts/summarize_metrics.py OUTDIR NAME... [--paper NAME=VALUES ...] [--paper-heading TEXT]
 Reads OUTDIR/NAME/scene_*/metrics.json (semfuse eval) and prints, per model, the mean, the
 standard deviation over rooms and the per-room range of each score: the paper's protocol
 (visible ground truth) first, then the full ground truth. --paper adds the paper's figures for a
-row in a last column, as given (e.g. "standard=0.837,1.606,0.79,0.96" for TP, distance, SA, FA).
+row in a last column, as given (e.g. "standard=0.837,1.606,0.79,0.96" for TP, distance, SA, FA);
+--paper-heading names what they are (default "TP / dist / SA / FA").
 """
 import json
 import pathlib
@@ -27,15 +28,17 @@ def main(argv):
     if len(argv) < 3:
         sys.exit(__doc__)
     out = pathlib.Path(argv[1])
-    names, paper = [], {}
+    names, paper, heading = [], {}, "TP / dist / SA / FA"
     args = iter(argv[2:])
     for a in args:
         if a == "--paper":
             row, _, values = next(args).partition("=")
             paper[row] = values.replace(",", " / ")
+        elif a == "--paper-heading":
+            heading = next(args)
         else:
             names.append(a)
-    extra = " paper (TP / dist / SA / FA) |" if paper else ""
+    extra = f" paper ({heading}) |" if paper else ""
     print("| model | rooms | " + " | ".join(h for _, h, _ in COLUMNS) + " |" + extra)
     print("| --- | --- |" + " --- |" * len(COLUMNS) + (" --- |" if paper else ""))
     for name in names:

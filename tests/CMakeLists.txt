@@ -49,3 +49,22 @@ add_test(NAME experiment_kinect_noisy_kinect_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/kinect_noisy_kinect.sh
                  input standard inverse-variance inverse-depth learned)
+add_test(NAME experiment_suncg_ablation_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
+                 ${PROJECT_SOURCE_DIR}/experiments/suncg_ablation.sh
+                 stereo kinect half half-d half-dg full full-inverse-variance full-inverse-depth full-dg perfect)
+add_test(NAME experiment_stereo_expert_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
+                 ${PROJECT_SOURCE_DIR}/experiments/stereo_expert.sh
+                 sgbm bm stereo-net mono abc abc-inverse-variance abc-inverse-depth abc-d abc-dg abc-dgn abcd-dg)
+add_test(NAME experiment_two_resolutions_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
+                 ${PROJECT_SOURCE_DIR}/experiments/two_resolutions.sh
+                 input scanner camera standard inverse-variance inverse-depth learned)
+
+# The Python module's pytest suite (python/tests), against the build tree's module and CLI.
+if(TARGET _semfuse)
+  add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(python PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SEMFUSE_CLI=$<TARGET_FILE:semfuse>;SEMFUSE_TEST_DATA_DIR=${SEMFUSE_TEST_DATA_DIR}")
+endif()

@@ -35,19 +35,33 @@ Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& ds
                           const EvaluationOptions& options) {
   if (!ds.ground_truth)
     throw std::invalid_argument("dataset '" + ds.root + "' has no ground truth label volume");
-  const core::LabelVolume& gt = *ds.ground_truth;
   const core::LabelSet pred_labels = io::summaryLabels(io::readSummary(result_dir), result_dir);
+  const io::ResultVolumes pred = io::readResultVolumes(result_dir + "/volumes.npz");
+  return evaluateLabels(pred.labels(), pred.observed(), pred_labels, ds, options);
+}
+
+Evaluation evaluateLabels(const core::LabelVolume& predicted, const std::vector<uint8_t>& predicted_observed,
+                          const core::LabelSet& pred_labels, const core::Dataset& ds,
+                          const EvaluationOptions& options) {
+  if (!ds.ground_truth)
+    throw std::invalid_argument("dataset '" + ds.root + "' has no ground truth label volume");
+  const core::LabelVolume& gt = *ds.ground_truth;
   if (pred_labels != ds.labels)
     throw std::invalid_argument("prediction classes (" + std::to_string(pred_labels.classes.size()) +
                                 ") differ from the ground truth's (" +
                                 std::to_string(ds.labels.classes.size()) + ")");
-  const io::ResultVolumes pred = io::readResultVolumes(result_dir + "/volumes.npz");
+  if (predicted.labels.size() != size_t(predicted.grid.numVoxels()) ||
+      (!predicted_observed.empty() && predicted_observed.size() != predicted.labels.size()))
+    throw std::invalid_argument("predicted labels and observed mask do not match their grid " +
+                                predicted.grid.describe());
   core::LabelVolume labels(gt.grid);
-  labels.labels = eval::resampleToGrid(pred.labels().labels, pred.grid, gt.grid, core::kUnknownLabel);
-  const std::vector<uint8_t> observed = eval::resampleToGrid(pred.observed(), pred.grid, gt.grid, uint8_t{0});
+  labels.labels = eval::resampleToGrid(predicted.labels, predicted.grid, gt.grid, core::kUnknownLabel);
+  std::vector<uint8_t> observed;
+  if (!predicted_observed.empty())
+    observed = eval::resampleToGrid(predicted_observed, predicted.grid, gt.grid, uint8_t{0});
 
   Evaluation e;
-  const eval::VolumeMetrics& m = e.volumes = eval::evaluateVolumes(labels, gt, ds.labels, &observed);
+  const eval::VolumeMetrics& m = e.volumes = eval::evaluateVolumes(labels, gt, ds.labels, observed.empty() ? nullptr : &observed);
   nlohmann::json& j = e.json;
   j["grid"] = {{"dims", {gt.grid.dims.x(), gt.grid.dims.y(), gt.grid.dims.z()}},
                {"voxel_size_m", gt.grid.voxel_size_m}};
@@ -60,7 +74,7 @@ Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& ds
     per_class.push_back({{"class", c.name}, {"iou", c.iou}, {"gt_voxels", c.gt_voxels}, {"pred_voxels", c.pred_voxels}});
   j["classes"] = per_class;
   if (const std::optional<core::LabelVolume> visible_gt = ds.visibleGroundTruth()) {
-    addScores(j, *(e.visible = eval::evaluateVolumes(labels, *visible_gt, ds.labels, &observed)), kVisibleKeys);
+    addScores(j, *(e.visible = eval::evaluateVolumes(labels, *visible_gt, ds.labels, observed.empty() ? nullptr : &observed)), kVisibleKeys);
   }
 
   const int free_label = ds.labels.freeLabel();

@@ -35,4 +35,10 @@ struct Evaluation {
 Evaluation evaluateResult(const std::string& result_dir, const core::Dataset& dataset,
                           const EvaluationOptions& options = {});
 
+/// The same scores for labels in memory (`pred_labels` their label set; `observed`, one per
+/// voxel or empty, marks the voxels inside the band of an observation, for sa_observed).
+Evaluation evaluateLabels(const core::LabelVolume& labels, const std::vector<uint8_t>& observed,
+                          const core::LabelSet& pred_labels, const core::Dataset& dataset,
+                          const EvaluationOptions& options = {});
+
 }  // namespace semfuse::pipeline

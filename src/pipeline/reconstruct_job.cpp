@@ -94,11 +94,9 @@ ConfidenceStats confidenceStats(const std::vector<float>& c, const std::vector<f
   return stats;
 }
 
-ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const std::string& model_path,
-                                         const core::Dataset& dataset, const ReconstructRequest& request,
-                                         const JobInfo& info, const std::string& dir,
-                                         const JobProgress& progress) {
-  const core::Stopwatch total;
+ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std::string& model_path,
+                                      const core::Dataset& dataset, const ReconstructRequest& request,
+                                      const JobProgress& progress) {
   const nn::ModelConfig& config = model.config();
   const SensorChoice choice = chooseSensors(config, dataset, request.sensors);
   if (choice.averages_all_of_the_dataset)
@@ -129,11 +127,13 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   const fusion::ProgressFn fuse_progress = [&](const std::string& stage, size_t done, size_t n) {
     if (progress.stage) progress.stage("fuse " + stage, done, n);
   };
-  core::SceneVolumes scene = fuseModelInput(dataset, config.sensors, settings, "", fuse_progress);
-  applyFusionWeighting(scene, dataset, request.weighting);
-  const double fuse_s = fusing.seconds();
-  model.checkCompatible(scene, "dataset '" + dataset.root + "'");
-  progress.report("grid: " + scene.grid.describe());
+  ReconstructedScene out;
+  out.split_views = settings.split_views;
+  out.scene = fuseModelInput(dataset, config.sensors, settings, "", fuse_progress);
+  applyFusionWeighting(out.scene, dataset, request.weighting);
+  out.fuse_seconds = fusing.seconds();
+  model.checkCompatible(out.scene, "dataset '" + dataset.root + "'");
+  progress.report("grid: " + out.scene.grid.describe());
 
   nn::ReconstructOptions ro;
   ro.tile_voxels = request.tile_voxels;
@@ -142,8 +142,21 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
     if (progress.stage) progress.stage("reconstruct", done, n);
   };
   const core::Stopwatch network;
-  const nn::Reconstruction r = model.reconstruct(scene, ro);
-  const double net_s = network.seconds();
+  out.reconstruction = model.reconstruct(out.scene, ro);
+  out.network_seconds = network.seconds();
+  return out;
+}
+
+ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const std::string& model_path,
+                                         const core::Dataset& dataset, const ReconstructRequest& request,
+                                         const JobInfo& info, const std::string& dir,
+                                         const JobProgress& progress) {
+  const core::Stopwatch total;
+  const ReconstructedScene run = reconstructDataset(model, model_path, dataset, request, progress);
+  const nn::ModelConfig& config = model.config();
+  const core::SceneVolumes& scene = run.scene;
+  const nn::Reconstruction& r = run.reconstruction;
+  const double fuse_s = run.fuse_seconds, net_s = run.network_seconds;
 
   const core::Stopwatch writing;
   const int K = r.num_labels;
@@ -165,7 +178,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   summary["sensors"] = config.sensors;
   summary["frame_step"] = request.frame_step;
   summary["weighting"] = toString(request.weighting);
-  summary["split_views"] = settings.split_views;
+  summary["split_views"] = run.split_views;
   summary["tiles"] = {{"count", r.tiles}, {"tile_voxels", r.tile_voxels}, {"margin_voxels", r.margin_voxels}};
   summary["confidences"] = confidences;
   summary["meshes"] = meshes;

@@ -60,11 +60,25 @@ struct ReconstructReport {
   double network_seconds = 0;
 };
 
+/// A dataset run through a model, in memory.
+struct ReconstructedScene {
+  core::SceneVolumes scene;  ///< the model's input, hand-crafted weights applied
+  nn::Reconstruction reconstruction;
+  std::vector<std::string> split_views;
+  double fuse_seconds = 0, network_seconds = 0;
+};
+
 /// Fuses the model's sensors of `dataset` (pipeline/model_input.h, the model's band and voxel
-/// size), runs the model on the whole scene (tiled when it does not fit) and writes
+/// size) and runs the model on the whole scene (tiled when it does not fit). Throws
+/// core::ModelError naming the dataset and model when they do not fit together; progress stages
+/// "fuse <sensor>" and "reconstruct".
+ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std::string& model_path,
+                                      const core::Dataset& dataset, const ReconstructRequest& request,
+                                      const JobProgress& progress = {});
+
+/// reconstructDataset, then writes
 /// volumes.npz, mesh_<class>.ply, confidence_<sensor>.png and summary.json into `dir` (existing
-/// and empty; the caller stages it). Throws core::ModelError naming the dataset and model when
-/// they do not fit together; progress stages "fuse <sensor>" and "reconstruct".
+/// and empty; the caller stages it).
 ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const std::string& model_path,
                                          const core::Dataset& dataset, const ReconstructRequest& request,
                                          const JobInfo& info, const std::string& dir,
