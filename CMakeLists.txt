@@ -46,20 +46,24 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 # ctest `layering`, tests/layering_test.sh).
 find_package(Torch REQUIRED)
 
-# One module = one folder = one target. Sources are globbed per folder so that adding a file
-# needs no CMake edit; internal/ holds private helpers.
+# One module = one folder = one target (semfuse::<module> when installed). Sources are globbed
+# per folder so that adding a file needs no CMake edit; internal/ holds private helpers. Modules
+# are shared libraries, so that their private dependencies (LibTorch behind nn, OpenCV, Embree,
+# libzip) stay private to them for programs built against the installed package.
+include(GNUInstallDirs)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+set(semfuse_modules "")
 function(semfuse_module name)
   cmake_parse_arguments(M "" "" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
-  if(srcs)
-    add_library(semfuse_${name} STATIC ${srcs})
-    target_include_directories(semfuse_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
-    target_link_libraries(semfuse_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
-  else()  # header-only so far
-    add_library(semfuse_${name} INTERFACE)
-    target_include_directories(semfuse_${name} INTERFACE ${PROJECT_SOURCE_DIR}/src)
-    target_link_libraries(semfuse_${name} INTERFACE ${M_PUBLIC_DEPS})
-  endif()
+  add_library(semfuse_${name} SHARED ${srcs})
+  add_library(semfuse::${name} ALIAS semfuse_${name})
+  set_target_properties(semfuse_${name} PROPERTIES EXPORT_NAME ${name} VERSION ${PROJECT_VERSION}
+                        SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  target_include_directories(semfuse_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/semfuse>)
+  target_link_libraries(semfuse_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  set(semfuse_modules ${semfuse_modules} semfuse_${name} PARENT_SCOPE)
 endfunction()
 
 semfuse_module(core PUBLIC_DEPS Eigen3::Eigen OpenMP::OpenMP_CXX)
@@ -81,6 +85,24 @@ target_compile_definitions(semfuse_pipeline PRIVATE SEMFUSE_VERSION="${PROJECT_V
 set_source_files_properties(src/nn/internal/fused_primal_dual.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 add_subdirectory(apps/semfuse)
+
+# The installed package: libraries, headers (under include/semfuse, the include root of src/),
+# semfuseConfig.cmake with the exported targets semfuse::core … semfuse::pipeline, semfuse.pc.
+include(CMakePackageConfigHelpers)
+install(TARGETS ${semfuse_modules} EXPORT semfuseTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS semfuse RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/semfuse FILES_MATCHING PATTERN "*.h")
+set(semfuse_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/semfuse)
+install(EXPORT semfuseTargets NAMESPACE semfuse:: DESTINATION ${semfuse_cmake_dir})
+configure_package_config_file(cmake/semfuseConfig.cmake.in ${CMAKE_BINARY_DIR}/semfuseConfig.cmake
+                              INSTALL_DESTINATION ${semfuse_cmake_dir})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/semfuseConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/semfuseConfig.cmake ${CMAKE_BINARY_DIR}/semfuseConfigVersion.cmake
+        DESTINATION ${semfuse_cmake_dir})
+configure_file(cmake/semfuse.pc.in ${CMAKE_BINARY_DIR}/semfuse.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/semfuse.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
 if(SEMFUSE_BUILD_PYTHON)
   # Debian's interpreter, not whichever `python3` comes first on PATH (a virtualenv or pyenv
   # without NumPy): the module is built for, and tested with, the system's Python.

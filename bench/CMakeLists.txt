@@ -15,3 +15,7 @@ target_link_libraries(bench_simulate PRIVATE semfuse_core semfuse_io semfuse_sim
 # each against a conv3d floor measured in the same run. Includes src/nn/internal (LibTorch).
 add_executable(bench_nn nn_bench.cpp)
 target_link_libraries(bench_nn PRIVATE semfuse_pipeline ${TORCH_LIBRARIES})
+
+# The C++ side of the Python module's overhead (bench/python_overhead.sh).
+add_executable(bench_fuse_dataset fuse_dataset_bench.cpp)
+target_link_libraries(bench_fuse_dataset PRIVATE semfuse_core semfuse_io semfuse_fusion)

@@ -20,3 +20,5 @@ set(SEMFUSE_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING "Where `cm
 install(TARGETS _semfuse LIBRARY DESTINATION ${SEMFUSE_PYTHON_INSTALL_DIR}/semfuse COMPONENT python)
 install(FILES semfuse/__init__.py semfuse/_semfuse.pyi semfuse/py.typed
         DESTINATION ${SEMFUSE_PYTHON_INSTALL_DIR}/semfuse COMPONENT python)
+# Installed: PREFIX/lib/python3/dist-packages/semfuse/ finds the libraries in PREFIX/lib.
+set_target_properties(_semfuse PROPERTIES INSTALL_RPATH "$ORIGIN/../../..")

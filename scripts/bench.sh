@@ -29,3 +29,6 @@ room="$(mktemp -d)"
 trap 'rm -rf "$room"' EXIT
 "$build_dir/apps/semfuse/semfuse" simulate --scenes 1 --seed 2026 --sensors kinect --frames 100 --split 0,0,1 -q --out "$room/sim"
 "$build_dir/bench/bench_nn" --margin-curve "$here/models/kinect.standard.pt" "$room/sim/scene_0000" --tile 32
+echo
+echo "== Python: semfuse.fuse against the C++ call it wraps (50 7-Scenes frames at 2 cm) =="
+"$here/bench/python_overhead.sh" "$build_dir" "$data"

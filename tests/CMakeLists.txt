@@ -25,7 +25,7 @@ function(semfuse_module_tests module)
 endfunction()
 
 semfuse_module_tests(core semfuse_core)
-semfuse_module_tests(io semfuse_io ${OpenCV_LIBS} ZLIB::ZLIB)
+semfuse_module_tests(io semfuse_io ${OpenCV_LIBS} ZLIB::ZLIB PkgConfig::LIBZIP)
 semfuse_module_tests(fusion semfuse_fusion semfuse_io)
 semfuse_module_tests(mesh semfuse_mesh semfuse_io)
 semfuse_module_tests(viz semfuse_viz)
@@ -68,3 +68,5 @@ if(TARGET _semfuse)
   set_tests_properties(python PROPERTIES ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SEMFUSE_CLI=$<TARGET_FILE:semfuse>;SEMFUSE_TEST_DATA_DIR=${SEMFUSE_TEST_DATA_DIR}")
 endif()
+# `cmake --install` into a clean prefix, and programs outside the tree built against it.
+add_test(NAME package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
