@@ -297,9 +297,9 @@ PYBIND11_MODULE(_semfuse, m) {
         for (const auto& s : d.sensors) names.push_back(s.info().name);
         return names;
       })
-      .def("sensor", [](py::object self, const std::string& name) {
-        return py::cast(self.cast<core::Dataset&>().sensor(name), py::return_value_policy::reference_internal, self);
-      }, py::arg("name"))
+      // A copy (poses and a loader sharing the frames), so that add_sensor cannot leave it dangling.
+      .def("sensor", [](const core::Dataset& d, const std::string& name) { return core::SensorStream(d.sensor(name)); },
+           py::arg("name"))
       .def_property_readonly("ground_truth", [](py::object self) -> py::object {
         auto& d = self.cast<core::Dataset&>();
         if (!d.ground_truth) return py::none();
