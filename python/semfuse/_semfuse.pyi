@@ -71,6 +71,9 @@ class Dataset:
                    model: str = "real", frame_rate_hz: float = 30.0) -> None:
         """depth (N, h, w) float metres; intrinsics (fx, fy, cx, cy), 3×3 K or dict; poses (N, 4, 4)
         camera-to-world; labels (N, h, w) class indices (65535 unknown) or probabilities (N, h, w, K−1)."""
+    def set_ground_truth(self, labels: npt.ArrayLike, origin: npt.ArrayLike, voxel_size: float,
+                         visible: Optional[npt.ArrayLike] = None) -> None:
+        """labels [z, y, x] uint8 (free K − 1, 255 unknown), voxel (0, 0, 0)'s centre at `origin`."""
     @property
     def name(self) -> str: ...
     @property

@@ -28,6 +28,7 @@ using CArray = py::array_t<T, py::array::c_style | py::array::forcecast>;
 /// are expected: an integer image is almost always millimetres).
 template <typename T>
 CArray<T> asArray(const py::array& a, const std::string& what, std::vector<py::ssize_t> shape) {
+  if (!a) throw py::value_error(what + ": not an array");
   auto describe = [](const std::vector<py::ssize_t>& s) {
     std::string out = "(";
     for (size_t i = 0; i < s.size(); ++i) out += (i ? ", " : "") + (s[i] < 0 ? std::string("any") : std::to_string(s[i]));

@@ -102,16 +102,16 @@ pipeline::JobProgress jobProgress(Progress& progress) {
 
 /// Frames given as arrays, copied once into C++ images so that the loaders (called from
 /// prefetch threads, without the GIL) never touch Python objects.
-std::vector<core::Frame> framesFromArrays(const py::array& depth, const py::array& poses,
+std::vector<core::Frame> framesFromArrays(const py::object& depth_like, const py::object& poses_like,
                                           const py::object& labels, const py::object& probabilities,
                                           const std::string& sensor) {
-  const auto d = asArray<float>(depth, "depth", {-1, -1, -1});
-  const auto P = asArray<double>(poses, "poses", {d.shape(0), 4, 4});
+  const auto d = asArray<float>(py::array::ensure(depth_like), "depth", {-1, -1, -1});
+  const auto P = asArray<double>(py::array::ensure(poses_like), "poses", {d.shape(0), 4, 4});
   const int n = int(d.shape(0)), h = int(d.shape(1)), w = int(d.shape(2));
   std::optional<py::array_t<uint16_t, py::array::c_style | py::array::forcecast>> l;
   std::optional<py::array_t<float, py::array::c_style | py::array::forcecast>> prob;
-  if (!labels.is_none()) l = asArray<uint16_t>(labels.cast<py::array>(), "labels", {n, h, w});
-  if (!probabilities.is_none()) prob = asArray<float>(probabilities.cast<py::array>(), "probabilities", {n, h, w, -1});
+  if (!labels.is_none()) l = asArray<uint16_t>(py::array::ensure(labels), "labels", {n, h, w});
+  if (!probabilities.is_none()) prob = asArray<float>(py::array::ensure(probabilities), "probabilities", {n, h, w, -1});
   std::vector<core::Frame> frames(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
     core::Frame& f = frames[size_t(i)];
@@ -135,8 +135,8 @@ std::vector<core::Frame> framesFromArrays(const py::array& depth, const py::arra
   return frames;
 }
 
-void addSensor(core::Dataset& ds, const std::string& name, const py::array& depth, const py::object& intrinsics,
-               const py::array& poses, const py::object& labels, const py::object& probabilities,
+void addSensor(core::Dataset& ds, const std::string& name, const py::object& depth, const py::object& intrinsics,
+               const py::object& poses, const py::object& labels, const py::object& probabilities,
                const std::string& model, double frame_rate_hz) {
   for (const auto& s : ds.sensors)
     if (s.info().name == name) throw std::invalid_argument("the dataset already has a sensor '" + name + "'");
@@ -289,6 +289,33 @@ PYBIND11_MODULE(_semfuse, m) {
            "Adds a sensor from arrays (copied): depth (N, h, w) metres (0 invalid; NaN, inf or negative are errors), "
            "intrinsics (fx, fy, cx, cy) or a 3×3 K or a dict, poses (N, 4, 4) camera-to-world, optional labels "
            "(N, h, w) class indices (65535 unknown) or probabilities (N, h, w, K−1).")
+      .def("set_ground_truth",
+           [](core::Dataset& d, const py::object& labels, const py::object& origin, double voxel_size, const py::object& visible) {
+             const auto l = asArray<uint8_t>(py::array::ensure(labels), "labels", {-1, -1, -1});
+             const auto o = asArray<double>(py::array::ensure(origin), "origin", {3});
+             core::Grid g;
+             g.origin_m = Eigen::Vector3d(o.at(0), o.at(1), o.at(2));
+             g.voxel_size_m = voxel_size;
+             g.dims = Eigen::Vector3i(int(l.shape(2)), int(l.shape(1)), int(l.shape(0)));
+             g.validate("ground truth");
+             core::LabelVolume gt(g);
+             std::copy_n(l.data(), gt.labels.size(), gt.labels.begin());
+             const int K = d.labels.numLabels();
+             for (uint8_t v : gt.labels)
+               if (v >= K && v != core::kUnknownLabel)
+                 throw std::invalid_argument("ground truth: label " + std::to_string(v) + " but the dataset has " +
+                                             std::to_string(K) + " labels (255 = unknown)");
+             std::vector<uint8_t> mask;
+             if (!visible.is_none()) {
+               const auto m = asArray<uint8_t>(py::array::ensure(visible), "visible", {l.shape(0), l.shape(1), l.shape(2)});
+               mask.assign(m.data(), m.data() + gt.labels.size());
+             }
+             d.ground_truth = std::move(gt);
+             d.ground_truth_visible = std::move(mask);
+           },
+           py::arg("labels"), py::arg("origin"), py::arg("voxel_size"), py::arg("visible") = py::none(),
+           "Sets the ground truth: labels [z, y, x] uint8 (0 … K−1, free K − 1, 255 unknown) with voxel (0, 0, 0)'s "
+           "centre at `origin`; `visible` (same shape) marks the voxels of the paper's visible ground truth.")
       .def_readonly("name", &core::Dataset::name)
       .def_readonly("root", &core::Dataset::root)
       .def_property_readonly("classes", [](const core::Dataset& d) { return d.labels.classes; }, "Class names, free space excluded.")

@@ -148,6 +148,23 @@ def test_a_simulated_room_is_the_clis_and_its_perfect_fusion_matches_its_ground_
     assert {"sa", "fa", "miou", "sa_visible", "classes"} <= metrics.keys()
 
 
+def test_ground_truth_given_as_arrays_scores_like_the_simulators(room):
+    fused = sf.fuse(room, sensors=["kinect"])
+    gt = room.ground_truth
+    mine = sf.Dataset("copy", classes=room.classes)
+    kinect = room.sensor("kinect")
+    frames = [kinect.frame(i) for i in range(len(kinect))]
+    k = kinect.intrinsics
+    mine.add_sensor("kinect", np.stack([f.depth for f in frames]), (k["fx"], k["fy"], k["cx"], k["cy"]),
+                    np.stack([f.pose for f in frames]), labels=np.stack([f.labels for f in frames]))
+    mine.set_ground_truth(gt.labels, gt.grid.origin, gt.grid.voxel_size, visible=room.visible)
+    again = sf.fuse(mine, sensors=["kinect"])
+    np.testing.assert_array_equal(again.labels, fused.labels)
+    assert sf.evaluate(again, mine) == sf.evaluate(fused, room)
+    with pytest.raises(ValueError, match="label 40"):
+        mine.set_ground_truth(np.full((2, 2, 2), 40, np.uint8), (0, 0, 0), 0.05)
+
+
 def test_reconstruction_through_python_equals_the_cli(room, tmp_path):
     if not MODEL.exists():
         pytest.fail(f"the shipped model {MODEL} is missing")
