@@ -61,6 +61,13 @@ add_test(NAME experiment_two_resolutions_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/two_resolutions.sh
                  input scanner camera standard inverse-variance inverse-depth learned)
+add_test(NAME experiment_seven_scenes_noisy_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
+                 ${PROJECT_SOURCE_DIR}/experiments/seven_scenes_noisy.sh
+                 input standard inverse-variance inverse-depth learned)
+# One scene (the real frames); skipped without ../shared/data outside CI.
+set_tests_properties(experiment_seven_scenes_noisy_quick PROPERTIES SKIP_RETURN_CODE 77
+                     ENVIRONMENT "ROOMS=1;SEVEN_SCENES=${SEMFUSE_TEST_DATA_DIR}/7scenes-50")
 
 # The Python module's pytest suite (python/tests), against the build tree's module and CLI.
 if(TARGET _semfuse)

@@ -9,12 +9,15 @@ shift 2
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 SEMFUSE_BIN="$bin" "$script" quick "$work" > "$work/out.txt" 2> "$work/err.txt" || {
+  rc=$?
   tail -20 "$work/err.txt"
+  [ "$rc" = 77 ] && { echo "experiment_quick: $(basename "$script") skipped"; exit 77; }
   echo "experiment_quick: $(basename "$script") quick failed"
   exit 1
 }
 cat "$work/table.md"
-rooms=$(ls -d "$work"/test/scene_* | wc -l)
+# Rows are scored on the generated test rooms, or on ROOMS scenes of the experiment's own.
+rooms=${ROOMS:-$(ls -d "$work"/test/scene_* | wc -l)}
 status=0
 for row in "$@"; do
   line="$(grep -F "| $row | " "$work/table.md" | head -n1)"

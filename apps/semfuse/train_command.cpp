@@ -112,6 +112,7 @@ Examples:
   semfuse train --data sim --sensors kinect,stereo-sgbm --features d,g,n --init-from kinect.pt --out ks.pt
   semfuse train --data sim --out k.pt --epochs 60 --accumulate 4 --warmup-steps 50 --schedule cosine
   semfuse train --data sim --frame-step 10 --target visible --sensors kinect,noisy-kinect --features d,g --out kn.pt
+  semfuse train --data sim --geometry --sensors kinect --out kinect.geometry.pt    # K = 2, for 7-Scenes
   semfuse train --resume --out ks.pt --epochs 400)");
   addTrainingOptions(*cmd, args->options, args->choices);
   cmd->add_option("--out,-o", args->out, "Model checkpoint to write (e.g. model.pt)")->required();

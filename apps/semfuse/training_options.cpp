@@ -56,6 +56,9 @@ void addTrainingOptions(CLI::App& cmd, nn::TrainingOptions& o, TrainingChoices& 
                "parts of its frames (the paper's \"half\" rows)");
   cmd.add_option("--target", c.target, "Loss target: full (completion) or visible ground truth")
       ->check(CLI::IsMember({"full", "visible"}))->capture_default_str();
+  cmd.add_flag("--geometry", o.geometry_only,
+               "Merge the classes into 'occupied' and drop the frames' 2D labels: a K = 2 model for depth "
+               "without semantics (7-Scenes, TUM)");
 }
 
 }  // namespace semfuse::cli

@@ -14,6 +14,22 @@ const SensorStream& Dataset::sensor(const std::string& name) const {
                               "' (available: " + names + ")");
 }
 
+Dataset geometryOnly(Dataset ds) {
+  const int free_label = ds.labels.freeLabel();
+  ds.labels.classes = {"occupied"};
+  if (ds.ground_truth)
+    for (uint8_t& l : ds.ground_truth->labels)
+      if (l != kUnknownLabel) l = l == free_label ? 1 : 0;
+  for (SensorStream& s : ds.sensors) {
+    s = s.transformed([](Frame f) {
+      f.labels = LabelImage();
+      f.label_probs = Image<float>();
+      return f;
+    });
+  }
+  return ds;
+}
+
 std::optional<LabelVolume> Dataset::visibleGroundTruth() const {
   if (!ground_truth || ground_truth_visible.empty()) return std::nullopt;
   if (ground_truth_visible.size() != ground_truth->labels.size())

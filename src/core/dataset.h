@@ -33,4 +33,11 @@ struct Dataset {
   const SensorStream& sensor(const std::string& name) const;
 };
 
+/// The dataset as geometry alone, the label set of real data without semantics (K = 2:
+/// "occupied", free): every class of the ground truth becomes occupied (unknown stays unknown,
+/// the visibility mask is kept) and frames lose their 2D labels and probabilities, so that
+/// fusion's data term is the geometric one. Models trained this way reconstruct real depth
+/// without segmentation (7-Scenes, TUM).
+Dataset geometryOnly(Dataset dataset);
+
 }  // namespace semfuse::core

@@ -41,6 +41,12 @@ class SensorStream {
   /// Loads frame i (reads files). Throws core::IoError naming the file on failure, and
   /// std::invalid_argument if the frame is invalid (validateFrame).
   Frame load(size_t i) const;
+  /// A copy whose frames pass through `f` after loading (same poses and timestamps).
+  SensorStream transformed(std::function<Frame(Frame)> f) const {
+    SensorStream s = *this;
+    s.loader_ = [loader = loader_, f = std::move(f)](size_t i) { return f(loader(i)); };
+    return s;
+  }
 
  private:
   SensorInfo info_;

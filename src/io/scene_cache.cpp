@@ -30,6 +30,7 @@ std::string SceneCacheKey::fileSuffix() const {
       << (features ? "-f" : "");
   if (frame_step != 1) key << "-k" << frame_step;
   if (view_parts > 1) key << "-p" << view_part << "of" << view_parts;
+  if (geometry_only) key << "-geo";
   return key.str();
 }
 

@@ -20,8 +20,9 @@ struct SceneCacheKey {
   int frame_step = 1;
   /// The part of the trajectory the sensor fuses when sensors split it (view_part of view_parts).
   int view_part = 0, view_parts = 1;
+  bool geometry_only = false;  ///< the scene's classes merged into "occupied" (core::geometryOnly)
   /// Part of every file name: "v1-vs0.05-b2-f" ("-k10" appended for a frame step of 10, "-p1of2"
-  /// for the second of two view parts). Bumped (kSceneCacheVersion) when the fusion or
+  /// for the second of two view parts, "-geo" for geometry only). Bumped (kSceneCacheVersion) when the fusion or
   /// feature definitions change, so that stale caches are recomputed rather than reused.
   std::string fileSuffix() const;
 };

@@ -159,7 +159,7 @@ nlohmann::json toJson(const TrainingOptions& o) {
           {"lr_decay_every", o.lr_decay_every}, {"lr_decay", o.lr_decay},
           {"band_voxels", o.band_voxels}, {"seed", o.seed},
           {"frame_step", o.frame_step}, {"split_views", o.split_views},
-          {"target", o.visible_target ? "visible" : "full"},
+          {"target", o.visible_target ? "visible" : "full"}, {"geometry_only", o.geometry_only},
           {"validate_every", o.validate_every}, {"checkpoint_every", o.checkpoint_every},
           {"init_from", o.init_from},     {"accumulate", o.accumulate},
           {"crop_sampling", toString(o.crop_sampling)}, {"class_weighting", toString(o.class_weighting)},
@@ -191,6 +191,7 @@ TrainingOptions trainingOptionsFromJson(const nlohmann::json& j) {
     o.frame_step = j.value("frame_step", 1);
     o.split_views = j.value("split_views", false);
     o.visible_target = j.value("target", std::string("full")) == "visible";
+    o.geometry_only = j.value("geometry_only", false);
     o.seed = j.at("seed").get<uint64_t>();
     o.validate_every = j.at("validate_every").get<int>();
     o.checkpoint_every = j.at("checkpoint_every").get<int>();

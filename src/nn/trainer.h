@@ -78,6 +78,9 @@ struct TrainingOptions {
   /// Train against the visible ground truth (what a dense perfect trajectory observes, the
   /// paper's ScanNet protocol) instead of the full one (the loader's concern).
   bool visible_target = false;
+  /// Merge the scenes' classes into "occupied" (core::geometryOnly): a K = 2 model for depth
+  /// without semantics (the loader's concern).
+  bool geometry_only = false;
   uint64_t seed = 0;
   int validate_every = 10;     ///< epochs; 0: never. Each validation that beats the best so far
                                ///< (SA) also writes bestCheckpointPath(checkpoint).

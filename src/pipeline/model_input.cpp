@@ -16,6 +16,7 @@ io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::
     key.view_part = static_cast<int>(it - settings.split_views.begin());
     key.view_parts = static_cast<int>(settings.split_views.size());
   }
+  key.geometry_only = settings.geometry_only;
   return key;
 }
 

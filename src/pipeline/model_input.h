@@ -21,6 +21,8 @@ struct ModelInputSettings {
   int frame_step = 1;    ///< fuse every k-th frame (fusion::DatasetFusionOptions::frame_step)
   /// Sensors splitting the trajectory between them (fusion::DatasetFusionOptions::split_views).
   std::vector<std::string> split_views;
+  /// The dataset was made geometry-only (core::geometryOnly): kept apart in the cache.
+  bool geometry_only = false;
 };
 
 /// The fused-scene cache key of `sensor`'s volumes under `settings` (its view part included).

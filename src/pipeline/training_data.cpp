@@ -86,6 +86,7 @@ nn::TrainingSceneLoader trainingSceneLoader(const SceneLoadProgressFn& progress)
     settings.frame_step = o.frame_step;
     if (o.split_views) settings.split_views = o.sensors;
     settings.features = o.fusion == nn::SensorFusion::kLearned;
+    settings.geometry_only = o.geometry_only;
     const size_t total = splits.train.size() + splits.val.size();
     size_t done = 0;
     // The dataset and its training target (the full or the visible ground truth).
@@ -93,6 +94,7 @@ nn::TrainingSceneLoader trainingSceneLoader(const SceneLoadProgressFn& progress)
       if (progress) progress(name, done++, total);
       const std::string dir = o.data_dir + "/" + name;
       core::Dataset ds = io::openDataset(dir);
+      if (o.geometry_only) ds = core::geometryOnly(std::move(ds));
       if (!ds.ground_truth) throw std::invalid_argument(dir + ": scene has no ground truth");
       std::optional<core::LabelVolume> target = o.visible_target ? ds.visibleGroundTruth() : ds.ground_truth;
       if (!target)
@@ -120,7 +122,8 @@ nn::TrainingSceneLoader trainingSceneLoader(const SceneLoadProgressFn& progress)
       scenes.validate = [o, settings, cache, val_dirs](const nn::ReconstructionModel& model) {
         PooledScores pooled;  // one scene held at a time
         for (const auto& name : val_dirs) {
-          const core::Dataset ds = io::openDataset(o.data_dir + "/" + name);
+          core::Dataset ds = io::openDataset(o.data_dir + "/" + name);
+          if (o.geometry_only) ds = core::geometryOnly(std::move(ds));
           ModelInputSettings s = settings;
           s.voxel_size_m = ds.ground_truth->grid.voxel_size_m;
           core::SceneVolumes scene = fuseModelInput(ds, o.sensors, s, cache + "/" + name);
