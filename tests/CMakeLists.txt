@@ -48,7 +48,7 @@ set_tests_properties(report_browser PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME experiment_kinect_noisy_kinect_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/kinect_noisy_kinect.sh
-                 input standard inverse-variance inverse-depth learned)
+                 input standard inverse-variance inverse-depth learned standard-kinect-only)
 add_test(NAME experiment_suncg_ablation_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/suncg_ablation.sh
