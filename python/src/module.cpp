@@ -403,6 +403,13 @@ PYBIND11_MODULE(_semfuse, m) {
         const core::SemanticVolume& v = f.fuser->semantic(f.sensorIndex(name));
         return volumeCopy(v.normalisedDataTerm(), v.grid, v.num_labels);
       }, py::arg("sensor"), "float32 [z, y, x, K]: the sensor's mean data term (a new array).")
+      .def("sensor_features", [](const Fusion& f, const std::string& name) {
+        if (!f.fuser->featuresEnabled()) throw std::invalid_argument("no features: fuse with features=True");
+        const core::FeatureVolume& v = f.fuser->features(f.sensorIndex(name));
+        return volumeCopy(v.features(), v.grid, core::kNumFeatures);
+      }, py::arg("sensor"),
+           "float32 [z, y, x, 13]: the sensor's per-voxel confidence features (0–8 the 3×3 depth patch, 9–10 "
+           "gradient mean and std, 11–12 stereo NCC mean and std; docs/model.md), 0 where unobserved.")
       .def("tsdf_mesh", [](const Fusion& f) {
         return meshArrays(mesh::classColouredTsdfSurface(f.tsdf, f.data_term, f.labels));
       }, "(vertices (N, 3) float32, faces (M, 3) int32, colours (N, 3) uint8) of the TSDF's zero level.")
