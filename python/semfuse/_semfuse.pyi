@@ -47,6 +47,9 @@ class Frame:
     @property
     def intensity(self) -> Optional[npt.NDArray[np.uint8]]: ...
     @property
+    def outlier_mask(self) -> Optional[npt.NDArray[np.uint8]]:
+        """1 where the simulator injected an outlier (noisy-kinect)."""
+    @property
     def pose(self) -> npt.NDArray[np.float64]:
         """4×4 camera-to-world (camera x right, y down, z forward)."""
 

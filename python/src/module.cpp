@@ -246,6 +246,10 @@ PYBIND11_MODULE(_semfuse, m) {
         auto& f = self.cast<core::Frame&>();
         return f.intensity.empty() ? py::none() : py::object(imageView(f.intensity, self));
       }, "uint8 [h, w], or None.")
+      .def_property_readonly("outlier_mask", [](py::object self) -> py::object {
+        auto& f = self.cast<core::Frame&>();
+        return f.outlier_mask.empty() ? py::none() : py::object(imageView(f.outlier_mask, self));
+      }, "uint8 [h, w]: 1 where the simulator injected an outlier (noisy-kinect), or None.")
       .def_property_readonly("pose", [](const core::Frame& f) { return matrixArray(f.T_world_camera.matrix()); },
                              "4×4 camera-to-world (camera x right, y down, z forward).");
 
