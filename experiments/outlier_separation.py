@@ -6,7 +6,9 @@ pixels); LEARNED_MODEL: a kinect + noisy-kinect learned model. Splits the noisy 
 their outlier masks into an outliers-only and an inliers-only sensor; an outlier voxel is one both
 sensors observe where at least half of the noisy sensor's observations came through outlier
 pixels (the confidence cancels where one sensor alone observes). Prints the ROC AUC of simple
-feature scores and of the learned confidence for those voxels (0.5: no separation).
+feature scores and of the learned confidence for those voxels (0.5: no separation), and of a
+candidate feature not (yet) among the 13: the fraction of a voxel's observations that came
+through "suspect" pixels, whose depth differs from all 8 neighbours' by more than 5 %.
 """
 import sys
 
@@ -31,6 +33,20 @@ def auc(score, positive):
     return (ranks[positive].sum() - p * (p + 1) / 2) / (p * (len(score) - p))
 
 
+def suspect_pixels(depth, threshold=0.05):
+    """Pixels whose depth differs from every valid 8-neighbour's by more than threshold·depth:
+    an outlier differs from all of them, a pixel on a true depth edge agrees with some."""
+    pad = np.pad(depth, ((0, 0), (1, 1), (1, 1)), mode="edge")
+    h, w = depth.shape[1:]
+    closest = np.full(depth.shape, np.inf)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if dy or dx:
+                nb = pad[:, 1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
+                closest = np.minimum(closest, np.where(nb > 0, np.abs(depth - nb), np.inf))
+    return (depth > 0) & (closest > threshold * np.maximum(depth, 1e-3))
+
+
 def main(room, model_path, step=10):
     ds = sf.open_dataset(room)
     gt = ds.ground_truth
@@ -48,6 +64,8 @@ def main(room, model_path, step=10):
     split.add_sensor("noisy-kinect", dn, K, pn, model="noisy-kinect")
     split.add_sensor("outliers", np.where(mask, dn, 0), K, pn)
     split.add_sensor("inliers", np.where(mask, 0, dn), K, pn)
+    suspect = suspect_pixels(dn)
+    split.add_sensor("suspect", np.where(suspect, dn, 0), K, pn)
     split.set_ground_truth(gt.labels, gt.grid.origin, gt.grid.voxel_size)
     model = sf.Model(model_path)
     fused = sf.fuse(split, voxel_size=model.voxel_size, features=True)
@@ -55,6 +73,7 @@ def main(room, model_path, step=10):
     both = (n_noisy > 0) & (n_clean > 0)
     positive = ((2 * n_out >= n_noisy) & both)[both]
     features = fused.sensor_features("noisy-kinect")[both]
+    suspect_fraction = (fused.sensor_count("suspect") / np.maximum(n_noisy, 1))[both]
 
     pair = sf.Dataset("pair", classes=ds.classes)
     pair.add_sensor("kinect", dk, K, pk, model="kinect")
@@ -66,6 +85,8 @@ def main(room, model_path, step=10):
     print(f"  AUC, mean |3x3 depth-patch residual|:  {auc(np.abs(features[:, :9]).mean(axis=1), positive):.3f}")
     print(f"  AUC, |centre residual|:                {auc(np.abs(features[:, 4]), positive):.3f}")
     print(f"  AUC, learned confidence (low = outlier): {auc(-confidence, positive):.3f}")
+    print(f"  AUC, fraction through suspect pixels:  {auc(suspect_fraction, positive):.3f} "
+          f"(suspect pixels: {suspect.sum()}, {(suspect & mask).sum() / mask.sum():.3f} of the outliers)")
     print(f"  confidence: outlier voxels {confidence[positive].mean():.4f}, others {confidence[~positive].mean():.4f}")
 
 
