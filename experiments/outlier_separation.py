@@ -87,6 +87,7 @@ def main(room, model_path, step=10):
     print(f"  AUC, learned confidence (low = outlier): {auc(-confidence, positive):.3f}")
     print(f"  AUC, fraction through suspect pixels:  {auc(suspect_fraction, positive):.3f} "
           f"(suspect pixels: {suspect.sum()}, {(suspect & mask).sum() / mask.sum():.3f} of the outliers)")
+    print(f"  AUC, feature 13 (group o, isolated):   {auc(features[:, 13], positive):.3f}")
     print(f"  confidence: outlier voxels {confidence[positive].mean():.4f}, others {confidence[~positive].mean():.4f}")
 
 

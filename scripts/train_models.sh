@@ -30,15 +30,17 @@ common=(--data "$work/rooms" --iterations 20 --batch 4 --accumulate 2 --crop 24 
         --validate-every 5 --checkpoint-every 2 --seed "$seed")
 # The pairs are scored in the paper's protocol (inputs from every 10th frame, visible ground
 # truth) and start from the single-sensor network; standard and learned share data and schedule.
+# Learned models take the paper's groups (d, g, n where the sensor is stereo) and ours, o and z
+# (docs/model.md): without them the confidences cannot find outliers or weigh by depth.
 pair=(--frame-step 10 --target visible --epochs 60 --init-from "$work/models/kinect.standard.best.pt")
 
 for m in "$@"; do
   case "$m" in
     kinect.standard) args=(--sensors kinect --epochs 200) ;;
     kinect+noisy-kinect.standard) args=(--sensors kinect,noisy-kinect "${pair[@]}") ;;
-    kinect+noisy-kinect.learned) args=(--sensors kinect,noisy-kinect --features d,g "${pair[@]}") ;;
+    kinect+noisy-kinect.learned) args=(--sensors kinect,noisy-kinect --features d,g,o,z "${pair[@]}") ;;
     kinect+stereo-sgbm.standard) args=(--sensors kinect,stereo-sgbm "${pair[@]}") ;;
-    kinect+stereo-sgbm.learned) args=(--sensors kinect,stereo-sgbm --features d,g,n "${pair[@]}") ;;
+    kinect+stereo-sgbm.learned) args=(--sensors kinect,stereo-sgbm --features d,g,n,o,z "${pair[@]}") ;;
     *) echo "train_models.sh: unknown model '$m'" >&2; exit 2 ;;
   esac
   name="$m$([ "$seed" = 0 ] || echo ".seed$seed")"

@@ -18,7 +18,7 @@ void addTrainingOptions(CLI::App& cmd, nn::TrainingOptions& o, TrainingChoices& 
   o.sensors = {"kinect"};
   cmd.add_option("--data,-d", o.data_dir, "Generated scenes (semfuse simulate output)");
   cmd.add_option("--sensors", o.sensors, "Sensors, comma-separated")->delimiter(',')->capture_default_str();
-  cmd.add_option("--features", c.features, "Confidence features: d,g,n[,count] (learned fusion)");
+  cmd.add_option("--features", c.features, "Confidence features: groups d,g,n,o,z[,count] (learned fusion; docs/model.md)");
   cmd.add_option("--fusion", c.fusion, "standard | learned | auto (learned iff --features)")
       ->check(CLI::IsMember({"auto", "standard", "learned"}))->capture_default_str();
   cmd.add_option("--epochs,-e", o.epochs, "Epochs")->check(CLI::Range(1, 10000000))->capture_default_str();

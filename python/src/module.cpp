@@ -412,8 +412,9 @@ PYBIND11_MODULE(_semfuse, m) {
         const core::FeatureVolume& v = f.fuser->features(f.sensorIndex(name));
         return volumeCopy(v.features(), v.grid, core::kNumFeatures);
       }, py::arg("sensor"),
-           "float32 [z, y, x, 13]: the sensor's per-voxel confidence features (0–8 the 3×3 depth patch, 9–10 "
-           "gradient mean and std, 11–12 stereo NCC mean and std; docs/model.md), 0 where unobserved.")
+           "float32 [z, y, x, 15]: the sensor's per-voxel confidence features (0–8 the 3×3 depth patch, 9–10 "
+           "gradient mean and std, 11–12 stereo NCC mean and std, 13 fraction through isolated pixels, 14 measured "
+           "depth; docs/model.md), 0 where unobserved.")
       .def("tsdf_mesh", [](const Fusion& f) {
         return meshArrays(mesh::classColouredTsdfSurface(f.tsdf, f.data_term, f.labels));
       }, "(vertices (N, 3) float32, faces (M, 3) int32, colours (N, 3) uint8) of the TSDF's zero level.")

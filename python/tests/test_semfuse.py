@@ -150,7 +150,7 @@ def test_a_simulated_room_is_the_clis_and_its_perfect_fusion_matches_its_ground_
         fused.sensor_features("perfect")
     features = sf.fuse(room, sensors=["kinect"], features=True).sensor_features("kinect")
     observed = fused.sensor_count("perfect") > 0
-    assert features.shape == fused.grid.shape + (13,)
+    assert features.shape == fused.grid.shape + (15,)
     assert np.abs(features[..., :9]).max() <= 3 + 1e-5  # depth-patch residuals clamped to ±3 bands (a mean: rounding)
     assert (features[..., 11:] == 0).all()  # no stereo: no NCC
     assert np.count_nonzero(features[..., 9]) > 0.5 * observed.sum()

@@ -13,9 +13,10 @@ std::vector<float> FeatureVolume::features() const {
     const float* s = &sum[v * kNumFeatures];
     float* o = &out[v * kNumFeatures];
     const float inv = 1.f / static_cast<float>(count[v]);
-    // Depth patch and gradient statistics: means over the observing frames.
+    // Depth patch, gradient statistics, isolation and depth: means over the observing frames.
     constexpr int kNcc = kNccFeatures.first;
     for (int k = 0; k < kNcc; ++k) o[k] = s[k] * inv;
+    for (int k = kIsolationFeatures.first; k < kNumFeatures; ++k) o[k] = s[k] * inv;
     // NCC: mean and std over the frames with a valid NCC (sum and sum of squares stored).
     if (ncc_count[v] > 0) {
       const float mean = s[kNcc] / static_cast<float>(ncc_count[v]);
@@ -30,7 +31,8 @@ std::vector<float> FeatureVolume::features() const {
 std::vector<float> FeatureVolume::meanDepth() const {
   std::vector<float> out(count.size(), 0.f);
   for (size_t v = 0; v < count.size(); ++v)
-    if (count[v] > 0) out[v] = depth_sum[v] / static_cast<float>(count[v]);
+    if (count[v] > 0)
+      out[v] = sum[v * kNumFeatures + kMeasuredDepthFeatures.first] / static_cast<float>(count[v]);
   return out;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -38,6 +39,35 @@ void windowStats(const std::vector<float>& img, int w, int h, int r, std::vector
       (*mean)[static_cast<size_t>(v) * w + u] = static_cast<float>(m);
       (*stddev)[static_cast<size_t>(v) * w + u] = static_cast<float>(std::sqrt(std::max(0.0, s2 / n - m * m)));
     }
+}
+
+/// Per pixel, 1 where its depth is valid and differs from every valid 8-neighbour's by more
+/// than kIsolatedDepthFraction of its own (neighbours outside the image do not count): an
+/// isolated outlier disagrees with all of its neighbours, a pixel on a depth edge or a slanted
+/// surface agrees with some of them.
+std::vector<uint8_t> isolatedPixels(const float* depth, int w, int h, float min_depth, float max_depth) {
+  std::vector<uint8_t> isolated(static_cast<size_t>(w) * h, 0);
+  const auto valid = [&](float d) { return d >= min_depth && d <= max_depth; };
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const float d = depth[static_cast<size_t>(v) * w + u];
+      if (!valid(d)) continue;
+      const float tolerance = core::kIsolatedDepthFraction * d;
+      bool agrees = false;
+      for (int dv = -1; dv <= 1 && !agrees; ++dv)
+        for (int du = -1; du <= 1; ++du) {
+          const int x = u + du, y = v + dv;
+          if ((du == 0 && dv == 0) || x < 0 || y < 0 || x >= w || y >= h) continue;
+          const float n = depth[static_cast<size_t>(y) * w + x];
+          if (valid(n) && std::abs(n - d) <= tolerance) {
+            agrees = true;
+            break;
+          }
+        }
+      isolated[static_cast<size_t>(v) * w + u] = agrees ? 0 : 1;
+    }
+  return isolated;
 }
 
 }  // namespace
@@ -90,6 +120,7 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
   const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
   const float fb = static_cast<float>(K.fx * stereo_baseline_m);
   const float* depth = frame.depth_m.data();
+  const std::vector<uint8_t> isolated = isolatedPixels(depth, w, h, min_depth, max_depth);
   const float inv_band = 1.f / band;
   const internal::BlockCuller culler(grid, frame.depth_m, K, T_cw, band, min_depth, max_depth,
                                      /*need_free=*/true);
@@ -126,8 +157,9 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
           const size_t pix = static_cast<size_t>(v) * w + u;
           s[core::kGradientFeatures.first] += grad_mean[pix];
           s[core::kGradientFeatures.first + 1] += grad_std[pix];
+          s[core::kIsolationFeatures.first] += isolated[pix];
           ++features->count[idx];
-          features->depth_sum[idx] += D;
+          s[core::kMeasuredDepthFeatures.first] += D;
           if (!stereo) continue;
           // The voxel's own disparity gives its matching position in the right image.
           const int ur = static_cast<int>(std::floor(uf - fb / z));

@@ -9,8 +9,9 @@
 namespace semfuse::fusion {
 
 /// Visits the voxels the integrator with the same options updates for this frame (band and
-/// free space in front of it) and accumulates their 13 features. Per frame it precomputes the
-/// intensity gradient norm (central differences) and its 3×3 mean/std by box filters; the NCC
+/// free space in front of it) and accumulates their 15 features. Per frame it precomputes the
+/// intensity gradient norm (central differences) and its 3×3 mean/std by box filters, and which
+/// pixels are isolated (core/feature_volume.h, feature 13); the NCC
 /// between the left 5×5 patch at the voxel's projection (u, v) and the right one at
 /// (u − f·b/z, v) is computed per voxel for frames with a right image and a positive
 /// `stereo_baseline_m`. Parallel over blocks, thread-count independent.

@@ -14,8 +14,10 @@ namespace semfuse::io {
 
 namespace {
 
-// Bump when the fusion or feature definitions change, so stale caches are recomputed.
+// Bump when the fusion changes, so stale caches are recomputed; the features are versioned on
+// their own, so that a new feature does not recompute the caches without features.
 constexpr int kSceneCacheVersion = 1;
+constexpr int kFeatureCacheVersion = 2;  // 2: features 13 (o) and 14 (z)
 
 std::vector<double> gridValues(const core::Grid& g) {
   return {g.origin_m.x(), g.origin_m.y(), g.origin_m.z(), g.voxel_size_m,
@@ -27,7 +29,7 @@ std::vector<double> gridValues(const core::Grid& g) {
 std::string SceneCacheKey::fileSuffix() const {
   std::ostringstream key;
   key << "v" << kSceneCacheVersion << "-vs" << voxel_size_m << "-b" << band_voxels
-      << (features ? "-f" : "");
+      << (features ? "-f" + std::to_string(kFeatureCacheVersion) : std::string());
   if (frame_step != 1) key << "-k" << frame_step;
   if (view_parts > 1) key << "-p" << view_part << "of" << view_parts;
   if (geometry_only) key << "-geo";

@@ -8,7 +8,7 @@
 namespace semfuse::nn {
 
 FeatureSelection FeatureSelection::parse(const std::string& groups) {
-  FeatureSelection f{false, false, false, false};
+  FeatureSelection f{false, false, false, false, false, false};
   std::stringstream ss(groups);
   std::string item;
   int n = 0;
@@ -16,10 +16,12 @@ FeatureSelection FeatureSelection::parse(const std::string& groups) {
     if (item == core::kDepthPatchFeatures.name) f.depth = true;
     else if (item == core::kGradientFeatures.name) f.gradient = true;
     else if (item == core::kNccFeatures.name) f.ncc = true;
+    else if (item == core::kIsolationFeatures.name) f.isolation = true;
+    else if (item == core::kMeasuredDepthFeatures.name) f.measured_depth = true;
     else if (item == "count") f.log_count = true;
     else
       throw std::invalid_argument("unknown feature group '" + item +
-                                  "' (expected d, g, n or count, e.g. --features d,g,n)");
+                                  "' (expected d, g, n, o, z or count, e.g. --features d,g,n)");
     ++n;
   }
   if (n == 0 || f.numInputs() == 0)
@@ -37,6 +39,8 @@ std::string FeatureSelection::toString() const {
   add(depth, core::kDepthPatchFeatures.name);
   add(gradient, core::kGradientFeatures.name);
   add(ncc, core::kNccFeatures.name);
+  add(isolation, core::kIsolationFeatures.name);
+  add(measured_depth, core::kMeasuredDepthFeatures.name);
   add(log_count, "count");
   return s;
 }
@@ -50,6 +54,8 @@ std::vector<int> FeatureSelection::featureIndices() const {
   add(depth, core::kDepthPatchFeatures);
   add(gradient, core::kGradientFeatures);
   add(ncc, core::kNccFeatures);
+  add(isolation, core::kIsolationFeatures);
+  add(measured_depth, core::kMeasuredDepthFeatures);
   return idx;
 }
 

@@ -11,20 +11,24 @@
 
 namespace semfuse::nn {
 
-/// Which of the 13 per-sensor features (core/feature_volume.h) feed the confidence networks:
+/// Which of the 15 per-sensor features (core/feature_volume.h) feed the confidence networks:
 /// the paper's ablation groups d (depth patch, 9), g (gradient statistics, 2) and n (stereo
-/// NCC, 2), plus log(1 + n_s) of the observation count as an optional 14th input.
+/// NCC, 2), our groups o (fraction of observations through isolated pixels, 1) and z (mean
+/// measured depth, 1), plus log(1 + n_s) of the observation count as an optional extra input.
 struct FeatureSelection {
   bool depth = true;
   bool gradient = true;
   bool ncc = true;
   bool log_count = false;
+  /// Off unless listed, so checkpoints written before these groups existed keep their inputs.
+  bool isolation = false;
+  bool measured_depth = false;
 
-  /// Parses "d,g,n" style lists (letters d, g, n and "count"); throws std::invalid_argument
+  /// Parses "d,g,n" style lists (letters d, g, n, o, z and "count"); throws std::invalid_argument
   /// naming an unknown group or an empty list.
   static FeatureSelection parse(const std::string& groups);
-  std::string toString() const;  ///< e.g. "d,g" or "d,g,n,count"
-  /// Indices into the 13 features of the selected groups, in order.
+  std::string toString() const;  ///< e.g. "d,g" or "d,g,n,o,z,count"
+  /// Indices into the 15 features of the selected groups, in order.
   std::vector<int> featureIndices() const;
   /// Inputs of a confidence network: featureIndices().size() + log_count.
   int numInputs() const;

@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+#include <utility>
+#include <vector>
 
 namespace semfuse::fusion {
 namespace {
@@ -41,6 +44,7 @@ TEST(FeatureExtractor, TexturelessFrontoParallelWallHasExactDepthPatchAndZeroGra
     ASSERT_EQ(f[v * core::kNumFeatures + 10], 0.f);
     ASSERT_EQ(f[v * core::kNumFeatures + 11], 0.f);  // not a stereo sensor
     ASSERT_EQ(fv.ncc_count[v], 0u);
+    ASSERT_EQ(f[v * core::kNumFeatures + 13], 0.f);  // a smooth wall has no isolated pixel
     ++checked;
   }
   EXPECT_GT(checked, 1000);
@@ -57,6 +61,54 @@ TEST(FeatureExtractor, ObservesExactlyTheVoxelsTheIntegratorUpdates) {
   FeatureExtractor().extract(s.frame, s.K, 0, &fv);
   SemanticTsdfIntegrator().integrate(s.frame, s.K, &sem, nullptr);
   EXPECT_EQ(fv.count, sem.count);
+}
+
+// Feature 13 of every observed voxel against the isolated-pixel mask it should come from: the
+// fraction of its (here: one) observations through an isolated pixel, i.e. 1 exactly on the rays
+// of the isolated pixels. Voxels projecting within 1e-3 px of a pixel border are skipped, where
+// float and double rounding may pick different pixels.
+void expectIsolationFeature(const WallSetup& s, const core::FeatureVolume& fv,
+                            const std::vector<std::pair<int, int>>& isolated) {
+  const std::vector<float> f = fv.features();
+  int on = 0, off = 0;
+  for (int64_t v = 0; v < s.grid.numVoxels(); ++v) {
+    if (fv.count[v] == 0) continue;
+    const Eigen::Vector3i c = s.grid.coords(v);
+    const Eigen::Vector2d uv = s.K.project(s.grid.voxelCenter(c.x(), c.y(), c.z())).array() + 0.5;
+    const Eigen::Vector2d frac = uv.array() - uv.array().floor();
+    if ((frac.array() < 1e-3).any() || (frac.array() > 1 - 1e-3).any()) continue;
+    const std::pair<int, int> pixel{static_cast<int>(std::floor(uv.x())), static_cast<int>(std::floor(uv.y()))};
+    const bool expected = std::find(isolated.begin(), isolated.end(), pixel) != isolated.end();
+    ASSERT_EQ(f[v * core::kNumFeatures + 13], expected ? 1.f : 0.f) << "voxel " << v << " pixel " << pixel.first << "," << pixel.second;
+    ++(expected ? on : off);
+  }
+  EXPECT_EQ(on > 0, !isolated.empty());
+  EXPECT_GT(off, 1000);
+}
+
+TEST(FeatureExtractor, IsolationFeatureMarksExactlyTheRaysOfIsolatedPixels) {
+  WallSetup s;
+  s.frame.depth_m(40, 30) = 0.7f;    // an outlier: 30 % in front of all its neighbours
+  s.frame.depth_m(20, 15) = 0.96f;   // 4 % off: within the 5 % tolerance, not isolated
+  s.frame.depth_m(60, 40) = 0.6f;    // two adjacent outliers agree with each other: neither
+  s.frame.depth_m(61, 40) = 0.61f;   //   is isolated (a small object looks the same)
+  core::FeatureVolume fv(s.grid);
+  FeatureExtractor().extract(s.frame, s.K, 0, &fv);
+  expectIsolationFeature(s, fv, {{40, 30}});
+}
+
+TEST(FeatureExtractor, DepthEdgesAndHolesDoNotMakePixelsIsolated) {
+  WallSetup s;
+  // A step from 1 m to 1.3 m: every pixel beside the edge agrees with its own side.
+  for (int v = 0; v < s.K.height; ++v)
+    for (int u = 45; u < s.K.width; ++u) s.frame.depth_m(u, v) = 1.3f;
+  // A pixel whose valid neighbours are all gone is isolated; invalid neighbours don't vote.
+  for (int dv = -1; dv <= 1; ++dv)
+    for (int du = -1; du <= 1; ++du)
+      if (du || dv) s.frame.depth_m(20 + du, 20 + dv) = 0.f;
+  core::FeatureVolume fv(s.grid);
+  FeatureExtractor().extract(s.frame, s.K, 0, &fv);
+  expectIsolationFeature(s, fv, {{20, 20}});
 }
 
 TEST(FeatureExtractor, StereoPairAtTheVoxelsDisparityHasNccOne) {

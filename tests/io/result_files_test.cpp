@@ -119,11 +119,11 @@ TEST(SceneCache, ReadsBackWhatWasWrittenOnTheSameGridOnly) {
   test::TempDir dir;
   const core::Grid g = smallGrid();
   const SceneCacheKey key{0.25, 2.0, true};
-  EXPECT_EQ(key.fileSuffix(), "v1-vs0.25-b2-f");
+  EXPECT_EQ(key.fileSuffix(), "v1-vs0.25-b2-f2");
   const SceneCacheKey split{0.05, 2.0, false, 10, 1, 2};  // the second half of the frames, every 10th
   EXPECT_EQ(split.fileSuffix(), "v1-vs0.05-b2-k10-p1of2");
   const std::string path = sceneCachePath((dir.path() / "scene_0000").string(), "kinect", key);
-  EXPECT_EQ(path, (dir.path() / "scene_0000" / "kinect-v1-vs0.25-b2-f.npz").string());
+  EXPECT_EQ(path, (dir.path() / "scene_0000" / "kinect-v1-vs0.25-b2-f2.npz").string());
   EXPECT_FALSE(readSensorCache(path, g, "kinect", 3, true).has_value());  // nothing cached yet
 
   const core::SensorVolumes v = someVolumes(g, 3, true);

@@ -57,6 +57,25 @@ core::SceneVolumes randomScene(const std::vector<std::string>& sensors, Eigen::V
   return s;
 }
 
+TEST(FeatureSelection, GroupsMapToTheirFeatureIndicesAndRoundTrip) {
+  const FeatureSelection all = FeatureSelection::parse("o,z,d,g,n,count");
+  EXPECT_EQ(all.toString(), "d,g,n,o,z,count");
+  std::vector<int> expected(core::kNumFeatures);
+  for (int i = 0; i < core::kNumFeatures; ++i) expected[i] = i;
+  EXPECT_EQ(all.featureIndices(), expected);
+  EXPECT_EQ(all.numInputs(), core::kNumFeatures + 1);
+  const FeatureSelection dgo = FeatureSelection::parse("d,g,o");
+  EXPECT_EQ(dgo.featureIndices(), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 13}));
+  EXPECT_EQ(FeatureSelection::parse("n,z").featureIndices(), (std::vector<int>{11, 12, 14}));
+  // A checkpoint written before group o existed says "d,g,n": its inputs stay the same 13.
+  const FeatureSelection old = FeatureSelection::parse("d,g,n");
+  EXPECT_FALSE(old.isolation || old.measured_depth);
+  EXPECT_EQ(old.numInputs(), 13);
+  EXPECT_EQ(FeatureSelection::parse(old.toString()).featureIndices(), old.featureIndices());
+  EXPECT_THROW(FeatureSelection::parse("d,x"), std::invalid_argument);
+  EXPECT_THROW(FeatureSelection::parse(""), std::invalid_argument);
+}
+
 TEST(ReconstructionModel, CheckpointRoundTripKeepsConfigAndOutputs) {
   test::TempDir dir;
   ReconstructionModel a = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}), 3);
