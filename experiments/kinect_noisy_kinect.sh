@@ -3,7 +3,7 @@
 # (1 % of the pixels replaced by N(0, 2 m) outliers), inputs from every 10th frame, scored against
 # the ground truth a dense perfect trajectory sees. Rows: input (the fused data term's argmin),
 # standard fusion (Cherabier et al.), the hand-crafted weightings 1/σ_z(D)² and 1/D² on the same
-# standard network, learned confidences (d, g), and the standard network on the clean Kinect alone.
+# standard network, learned confidences (d, g, o, z), and the standard network on the clean Kinect alone.
 # Usage: experiments/kinect_noisy_kinect.sh quick|full [WORKDIR]
 # quick: minutes (a CI test checks its table); full: hours, resumable (docs/results.md).
 set -euo pipefail
@@ -15,7 +15,7 @@ pair=(--sensors kinect,noisy-kinect --frame-step 10 --target visible --epochs "$
 # Named as the campaign's (scripts/train_models.sh), so that the full profile reuses them.
 exp_train kinect.standard --sensors kinect --epochs "$base_epochs"
 exp_train kinect+noisy-kinect.standard "${pair[@]}" --init-from "$(exp_model kinect.standard)"
-exp_train kinect+noisy-kinect.learned "${pair[@]}" --features d,g --init-from "$(exp_model kinect.standard)"
+exp_train kinect+noisy-kinect.learned "${pair[@]}" --features d,g,o,z --init-from "$(exp_model kinect.standard)"
 
 inputs=(--sensors kinect,noisy-kinect --frame-step 10)
 exp_row input fuse "${inputs[@]}"

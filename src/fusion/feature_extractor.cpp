@@ -70,31 +70,83 @@ std::vector<uint8_t> isolatedPixels(const float* depth, int w, int h, float min_
   return isolated;
 }
 
-}  // namespace
+/// Where the features of a voxel go: a dense FeatureVolume (which counts its own observations)
+/// or a voxel block (whose count the integrator keeps).
+struct DenseFeatureLayout {
+  const core::Grid* grid;
+  float* sum;
+  uint32_t* count;
+  uint32_t* ncc_count;
+  Eigen::Vector3d center(int i, int j, int k) const { return grid->voxelCenter(i, j, k); }
+  int64_t rowStart(int i, int j, int k) const { return grid->index(i, j, k); }
+};
 
-void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntrinsics& K,
-                               double stereo_baseline_m, core::FeatureVolume* features) const {
+struct BlockFeatureLayout {
+  const core::VoxelLattice* lattice;
+  Eigen::Vector3i first;
+  float* sum;
+  uint32_t* count;  // null: counted by the integrator
+  uint32_t* ncc_count;
+  Eigen::Vector3d center(int i, int j, int k) const { return lattice->voxelCenter({i, j, k}); }
+  int64_t rowStart(int i, int j, int k) const {
+    return core::blockVoxelIndex(i - first.x(), j - first.y(), k - first.z());
+  }
+};
+
+/// One frame, ready for per-voxel feature accumulation: its depth, the per-pixel images the
+/// features read (gradient statistics, isolation, stereo patch statistics) and its pose.
+class FeatureFrame {
+ public:
+  FeatureFrame(const core::Frame& frame, const core::PinholeIntrinsics& K, double stereo_baseline_m,
+               double voxel_size_m, const IntegratorOptions& options);
+
+  const core::RigidTransform& cameraFromWorld() const { return T_cw_; }
+  float band() const { return band_; }
+  float minDepth() const { return min_depth_; }
+  float maxDepth() const { return max_depth_; }
+
+  /// Accumulates the features of the voxels [lo, hi) (the layout's coordinates) this frame
+  /// observes: the voxels the integrator updates (band or free space in front of it), stepped
+  /// through exactly as the integrator steps so that both see the same voxels.
+  template <typename Layout>
+  void accumulate(const Layout& out, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
+
+ private:
+  int w_, h_;
+  const float* depth_;
+  bool stereo_;
+  float band_, inv_band_, min_depth_, max_depth_;
+  float fx_, fy_, cx_, cy_, fb_;
+  core::RigidTransform T_cw_;
+  Eigen::Matrix3f R_;
+  Eigen::Vector3f t_;
+  std::vector<float> left_, right_, grad_mean_, grad_std_, left_mean_, left_std_, right_mean_, right_std_;
+  std::vector<uint8_t> isolated_;
+};
+
+FeatureFrame::FeatureFrame(const core::Frame& frame, const core::PinholeIntrinsics& K, double stereo_baseline_m,
+                           double voxel_size_m, const IntegratorOptions& options)
+    : w_(K.width), h_(K.height), depth_(frame.depth_m.data()) {
   const char* fn = "FeatureExtractor::extract";
-  if (!features) throw std::invalid_argument(std::string(fn) + ": no output volume");
-  const int w = K.width, h = K.height;
+  const int w = w_, h = h_;
   if (frame.depth_m.width() != w || frame.depth_m.height() != h)
     throw std::invalid_argument(std::string(fn) + ": depth image size does not match the intrinsics");
-  const bool stereo = !frame.right_intensity.empty() && !frame.intensity.empty();
-  if (stereo && !(stereo_baseline_m > 0))
+  stereo_ = !frame.right_intensity.empty() && !frame.intensity.empty();
+  if (stereo_ && !(stereo_baseline_m > 0))
     throw std::invalid_argument(std::string(fn) + ": frame has a right image but the stereo baseline is not positive");
-  const core::Grid& grid = features->grid;
-  const float band = static_cast<float>(options_.band_voxels * grid.voxel_size_m);
-  const float max_depth = options_.max_depth_m > 0 ? static_cast<float>(options_.max_depth_m)
-                                                   : std::numeric_limits<float>::max();
-  const float min_depth = static_cast<float>(std::max(options_.min_depth_m, 1e-6));
+  band_ = static_cast<float>(options.band_voxels * voxel_size_m);
+  inv_band_ = 1.f / band_;
+  max_depth_ = options.max_depth_m > 0 ? static_cast<float>(options.max_depth_m) : std::numeric_limits<float>::max();
+  min_depth_ = static_cast<float>(std::max(options.min_depth_m, 1e-6));
 
   // Per-frame images: gradient norm and its 3×3 statistics; 5×5 statistics of both views.
   const size_t npix = static_cast<size_t>(w) * h;
-  std::vector<float> left(npix, 0.f), right;
+  left_.assign(npix, 0.f);
   if (!frame.intensity.empty())
-    for (size_t i = 0; i < npix; ++i) left[i] = frame.intensity.data()[i];
+    for (size_t i = 0; i < npix; ++i) left_[i] = frame.intensity.data()[i];
   std::vector<float> grad(npix, 0.f);
   if (!frame.intensity.empty()) {
+    const std::vector<float>& left = left_;
 #pragma omp parallel for schedule(static)
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
@@ -104,87 +156,126 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
         grad[static_cast<size_t>(v) * w + u] = std::sqrt(gx * gx + gy * gy);
       }
   }
-  std::vector<float> grad_mean, grad_std, left_mean, left_std, right_mean, right_std;
-  windowStats(grad, w, h, 1, &grad_mean, &grad_std);
-  if (stereo) {
-    right.assign(npix, 0.f);
-    for (size_t i = 0; i < npix; ++i) right[i] = frame.right_intensity.data()[i];
-    windowStats(left, w, h, 2, &left_mean, &left_std);
-    windowStats(right, w, h, 2, &right_mean, &right_std);
+  windowStats(grad, w, h, 1, &grad_mean_, &grad_std_);
+  if (stereo_) {
+    right_.assign(npix, 0.f);
+    for (size_t i = 0; i < npix; ++i) right_[i] = frame.right_intensity.data()[i];
+    windowStats(left_, w, h, 2, &left_mean_, &left_std_);
+    windowStats(right_, w, h, 2, &right_mean_, &right_std_);
   }
+  isolated_ = isolatedPixels(depth_, w, h, min_depth_, max_depth_);
+  T_cw_ = frame.T_world_camera.inverse();
+  R_ = T_cw_.rotation().cast<float>();
+  t_ = T_cw_.translation().cast<float>();
+  fx_ = static_cast<float>(K.fx);
+  fy_ = static_cast<float>(K.fy);
+  cx_ = static_cast<float>(K.cx);
+  cy_ = static_cast<float>(K.cy);
+  fb_ = static_cast<float>(K.fx * stereo_baseline_m);
+}
 
-  const core::RigidTransform T_cw = frame.T_world_camera.inverse();
-  const Eigen::Matrix3f R = T_cw.rotation().cast<float>();
-  const Eigen::Vector3f t = T_cw.translation().cast<float>();
-  const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy);
-  const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
-  const float fb = static_cast<float>(K.fx * stereo_baseline_m);
-  const float* depth = frame.depth_m.data();
-  const std::vector<uint8_t> isolated = isolatedPixels(depth, w, h, min_depth, max_depth);
-  const float inv_band = 1.f / band;
-  const internal::BlockCuller culler(grid, frame.depth_m, K, T_cw, band, min_depth, max_depth,
-                                     /*need_free=*/true);
-  const float vs = static_cast<float>(grid.voxel_size_m);
-  const Eigen::Vector3f step_x = R.col(0) * vs;
-
-  auto visit = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
-    for (int k = lo.z(); k < hi.z(); ++k)
-      for (int j = lo.y(); j < hi.y(); ++j) {
-        Eigen::Vector3f p = R * grid.voxelCenter(lo.x(), j, k).cast<float>() + t;
-        int64_t idx = grid.index(lo.x(), j, k);
-        for (int i = lo.x(); i < hi.x(); ++i, ++idx, p += step_x) {
-          const float z = p.z();
-          if (z < min_depth) continue;
-          const float uf = fx * p.x() / z + cx + 0.5f, vf = fy * p.y() / z + cy + 0.5f;
-          if (!(uf >= 0.f && vf >= 0.f && uf < w && vf < h)) continue;
-          const int u = static_cast<int>(uf), v = static_cast<int>(vf);
-          const float D = depth[static_cast<size_t>(v) * w + u];
-          if (!(D >= min_depth && D <= max_depth) || D - z < -band) continue;
-          // Same voxels as the integrator's updates: band or free space in front of it.
-          float* s = &features->sum[idx * core::kNumFeatures];
-          int n = 0;
-          for (int dv = -1; dv <= 1; ++dv)
-            for (int du = -1; du <= 1; ++du, ++n) {
-              const int x = u + du, y = v + dv;
-              float value = kDepthClamp;
-              if (x >= 0 && y >= 0 && x < w && y < h) {
-                const float d = depth[static_cast<size_t>(y) * w + x];
-                if (d >= min_depth && d <= max_depth)
-                  value = std::clamp((d - z) * inv_band, -kDepthClamp, kDepthClamp);
-              }
-              s[n] += value;
+template <typename Layout>
+void FeatureFrame::accumulate(const Layout& out, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+  const int w = w_, h = h_;
+  const float* depth = depth_;
+  const float vs = static_cast<float>((out.center(1, 0, 0) - out.center(0, 0, 0)).x());
+  const Eigen::Vector3f step_x = R_.col(0) * vs, step_y = R_.col(1) * vs, step_z = R_.col(2) * vs;
+  const Eigen::Vector3f p_base = R_ * out.center(lo.x(), lo.y(), lo.z()).template cast<float>() + t_;
+  for (int k = lo.z(); k < hi.z(); ++k)
+    for (int j = lo.y(); j < hi.y(); ++j) {
+      Eigen::Vector3f p = p_base + static_cast<float>(j - lo.y()) * step_y + static_cast<float>(k - lo.z()) * step_z;
+      int64_t idx = out.rowStart(lo.x(), j, k);
+      for (int i = lo.x(); i < hi.x(); ++i, ++idx, p += step_x) {
+        const float z = p.z();
+        if (z < min_depth_) continue;
+        const float inv_z = 1.f / z;
+        const float uf = fx_ * p.x() * inv_z + cx_ + 0.5f, vf = fy_ * p.y() * inv_z + cy_ + 0.5f;
+        if (!(uf >= 0.f && vf >= 0.f && uf < w && vf < h)) continue;
+        const int u = static_cast<int>(uf), v = static_cast<int>(vf);
+        const float D = depth[static_cast<size_t>(v) * w + u];
+        if (!(D >= min_depth_ && D <= max_depth_) || D - z < -band_) continue;
+        // Same voxels as the integrator's updates: band or free space in front of it.
+        float* s = &out.sum[idx * core::kNumFeatures];
+        int n = 0;
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du, ++n) {
+            const int x = u + du, y = v + dv;
+            float value = kDepthClamp;
+            if (x >= 0 && y >= 0 && x < w && y < h) {
+              const float d = depth[static_cast<size_t>(y) * w + x];
+              if (d >= min_depth_ && d <= max_depth_)
+                value = std::clamp((d - z) * inv_band_, -kDepthClamp, kDepthClamp);
             }
-          const size_t pix = static_cast<size_t>(v) * w + u;
-          s[core::kGradientFeatures.first] += grad_mean[pix];
-          s[core::kGradientFeatures.first + 1] += grad_std[pix];
-          s[core::kIsolationFeatures.first] += isolated[pix];
-          ++features->count[idx];
-          s[core::kMeasuredDepthFeatures.first] += D;
-          if (!stereo) continue;
-          // The voxel's own disparity gives its matching position in the right image.
-          const int ur = static_cast<int>(std::floor(uf - fb / z));
-          if (u < 2 || v < 2 || u >= w - 2 || v >= h - 2 || ur < 2 || ur >= w - 2) continue;
-          const size_t rpix = static_cast<size_t>(v) * w + ur;
-          float ncc = 0.f;  // a flat patch carries no matching evidence
-          const float sl = left_std[pix], sr = right_std[rpix];
-          if (sl > 1e-3f && sr > 1e-3f) {
-            float cross = 0.f;
-            for (int dv = -2; dv <= 2; ++dv) {
-              const float* lrow = &left[static_cast<size_t>(v + dv) * w + u];
-              const float* rrow = &right[static_cast<size_t>(v + dv) * w + ur];
-              for (int du = -2; du <= 2; ++du) cross += lrow[du] * rrow[du];
-            }
-            ncc = std::clamp((cross / 25.f - left_mean[pix] * right_mean[rpix]) / (sl * sr), -1.f, 1.f);
+            s[n] += value;
           }
-          s[core::kNccFeatures.first] += ncc;
-          s[core::kNccFeatures.first + 1] += ncc * ncc;
-          ++features->ncc_count[idx];
+        const size_t pix = static_cast<size_t>(v) * w + u;
+        s[core::kGradientFeatures.first] += grad_mean_[pix];
+        s[core::kGradientFeatures.first + 1] += grad_std_[pix];
+        s[core::kIsolationFeatures.first] += isolated_[pix];
+        s[core::kMeasuredDepthFeatures.first] += D;
+        if (out.count) ++out.count[idx];
+        if (!stereo_) continue;
+        // The voxel's own disparity gives its matching position in the right image.
+        const int ur = static_cast<int>(std::floor(uf - fb_ / z));
+        if (u < 2 || v < 2 || u >= w - 2 || v >= h - 2 || ur < 2 || ur >= w - 2) continue;
+        const size_t rpix = static_cast<size_t>(v) * w + ur;
+        float ncc = 0.f;  // a flat patch carries no matching evidence
+        const float sl = left_std_[pix], sr = right_std_[rpix];
+        if (sl > 1e-3f && sr > 1e-3f) {
+          float cross = 0.f;
+          for (int dv = -2; dv <= 2; ++dv) {
+            const float* lrow = &left_[static_cast<size_t>(v + dv) * w + u];
+            const float* rrow = &right_[static_cast<size_t>(v + dv) * w + ur];
+            for (int du = -2; du <= 2; ++du) cross += lrow[du] * rrow[du];
+          }
+          ncc = std::clamp((cross / 25.f - left_mean_[pix] * right_mean_[rpix]) / (sl * sr), -1.f, 1.f);
         }
+        s[core::kNccFeatures.first] += ncc;
+        s[core::kNccFeatures.first + 1] += ncc * ncc;
+        ++out.ncc_count[idx];
       }
-  };
+    }
+}
+
+}  // namespace
+
+void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntrinsics& K,
+                               double stereo_baseline_m, core::FeatureVolume* features) const {
+  if (!features) throw std::invalid_argument("FeatureExtractor::extract: no output volume");
+  const core::Grid& grid = features->grid;
+  const FeatureFrame f(frame, K, stereo_baseline_m, grid.voxel_size_m, options_);
+  const internal::BlockCuller culler(grid, frame.depth_m, K, f.cameraFromWorld(), f.band(), f.minDepth(),
+                                     f.maxDepth(), /*need_free=*/true);
+  const DenseFeatureLayout out{&grid, features->sum.data(), features->count.data(), features->ncc_count.data()};
   const int64_t num_blocks = culler.numBlocks();
 #pragma omp parallel for schedule(dynamic, 8)
-  for (int64_t b = 0; b < num_blocks; ++b) culler.visitBlock(b, visit);
+  for (int64_t b = 0; b < num_blocks; ++b)
+    culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) { f.accumulate(out, lo, hi); });
+}
+
+void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntrinsics& K, double stereo_baseline_m,
+                               core::BlockVolume* volume, const FrameBlocks& blocks, const VoxelBox* crop) const {
+  if (!volume || !volume->hasFeatures())
+    throw std::invalid_argument("FeatureExtractor::extract: no volume with features enabled");
+  const core::VoxelLattice& lattice = volume->lattice();
+  const FeatureFrame f(frame, K, stereo_baseline_m, lattice.voxel_size_m, options_);
+  const core::Grid lgrid = internal::latticeGrid(lattice);
+  const internal::BlockCuller culler(lgrid, frame.depth_m, K, f.cameraFromWorld(), f.band(), f.minDepth(),
+                                     f.maxDepth(), /*need_free=*/true);
+  const int64_t n = static_cast<int64_t>(blocks.slots.size());
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int64_t i = 0; i < n; ++i) {
+    const int32_t slot = blocks.slots[static_cast<size_t>(i)];
+    core::VoxelBlock& b = volume->block(slot);
+    const Eigen::Vector3i first = volume->index().coords(slot) * core::kBlockSide;
+    Eigen::Vector3i lo = first, hi = (first.array() + core::kBlockSide).matrix();
+    if (crop) {
+      lo = lo.cwiseMax(crop->lo);
+      hi = hi.cwiseMin(crop->hi);
+    }
+    const BlockFeatureLayout out{&lattice, first, b.features.get(), nullptr, b.ncc_count.get()};
+    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi) { f.accumulate(out, slo, shi); });
+  }
 }
 
 }  // namespace semfuse::fusion

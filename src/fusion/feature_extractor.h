@@ -23,6 +23,10 @@ class FeatureExtractor {
   /// frame has a right image but `stereo_baseline_m` is not positive.
   void extract(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
                double stereo_baseline_m, core::FeatureVolume* features) const;
+  /// The same into the feature tier of the blocks `blocks` of a volume with features enabled,
+  /// after SemanticTsdfIntegrator::allocate (whose integrate() counts the observations).
+  void extract(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics, double stereo_baseline_m,
+               core::BlockVolume* volume, const FrameBlocks& blocks, const VoxelBox* crop = nullptr) const;
 
  private:
   IntegratorOptions options_;

@@ -1,5 +1,6 @@
 #include "fusion/semantic_tsdf_integrator.h"
 
+#include "core/memory.h"
 #include "fusion/internal/block_culling.h"
 
 #include <algorithm>
@@ -27,29 +28,58 @@ struct FrameView {
   const float* probs;      // kProbabilities, K−1 channels
 };
 
-struct VolumeView {
+/// Where a dense grid keeps a voxel's values: index i + nx·(j + ny·k), all K channels stored.
+struct DenseLayout {
+  static constexpr bool kStoresFree = true;
+  const core::Grid* grid;
   float* data_term;  // null for plain TSDF
   uint32_t* count;
   float* tsdf;  // null without TSDF output
   float* weight;
+  int stride;  // K
+
+  Eigen::Vector3d center(int i, int j, int k) const { return grid->voxelCenter(i, j, k); }
+  int64_t rowStart(int i, int j, int k) const { return grid->index(i, j, k); }
+};
+
+/// Where a voxel block keeps them (core::VoxelBlock): block-local index, the free channel
+/// derived from count and weight rather than stored.
+struct BlockLayout {
+  static constexpr bool kStoresFree = false;
+  const core::VoxelLattice* lattice;
+  Eigen::Vector3i first;  // lattice voxel of the block's local (0, 0, 0)
+  float* data_term;  // the K − 1 class sums; null when the band cannot reach the block
+  uint32_t* count;
+  float* tsdf;
+  float* weight;
+  int stride;  // K − 1
+
+  Eigen::Vector3d center(int i, int j, int k) const { return lattice->voxelCenter({i, j, k}); }
+  int64_t rowStart(int i, int j, int k) const {
+    return core::blockVoxelIndex(i - first.x(), j - first.y(), k - first.z());
+  }
+};
+
+struct BandOptions {
   int K;
   float band;
   float inv_band;
   float free_cost;
 };
 
-/// Updates the voxels of one block. Templated on the label source and on whether a semantic
-/// volume is present so that the per-voxel branch disappears from the inner loop.
-template <LabelSource kSource, bool kSemantic, bool kTsdf>
-int64_t integrateBlock(const core::Grid& grid, const FrameView& f, const VolumeView& vol,
-                       const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
-  const float vs = static_cast<float>(grid.voxel_size_m);
+/// Updates the voxels [lo, hi) (in the layout's voxel coordinates) for one frame. Templated on
+/// the label source, on which outputs are present and on the storage so that the per-voxel
+/// branches disappear from the inner loop.
+template <LabelSource kSource, bool kSemantic, bool kTsdf, typename Layout>
+int64_t integrateBox(const Layout& vol, const FrameView& f, const BandOptions& o,
+                     const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+  const float vs = static_cast<float>((vol.center(1, 0, 0) - vol.center(0, 0, 0)).x());
   const Eigen::Vector3f step_x = f.R.col(0) * vs;
   const Eigen::Vector3f step_y = f.R.col(1) * vs;
   const Eigen::Vector3f step_z = f.R.col(2) * vs;
-  // Camera-frame position of the block's first voxel; rows step from it (no per-row transform).
-  const Eigen::Vector3f p_base = f.R * grid.voxelCenter(lo.x(), lo.y(), lo.z()).cast<float>() + f.t;
-  const int K = vol.K;
+  // Camera-frame position of the box's first voxel; rows step from it (no per-row transform).
+  const Eigen::Vector3f p_base = f.R * vol.center(lo.x(), lo.y(), lo.z()).template cast<float>() + f.t;
+  const int K = o.K;
   const int free_label = K - 1;
   const float uniform_p = K > 1 ? 1.f / static_cast<float>(K - 1) : 0.f;
   int64_t updated = 0;
@@ -57,7 +87,7 @@ int64_t integrateBlock(const core::Grid& grid, const FrameView& f, const VolumeV
     for (int j = lo.y(); j < hi.y(); ++j) {
       Eigen::Vector3f p = p_base + static_cast<float>(j - lo.y()) * step_y +
                           static_cast<float>(k - lo.z()) * step_z;
-      int64_t idx = grid.index(lo.x(), j, k);
+      int64_t idx = vol.rowStart(lo.x(), j, k);
       for (int i = lo.x(); i < hi.x(); ++i, ++idx, p += step_x) {
         const float z = p.z();
         if (z < f.min_depth) continue;
@@ -69,16 +99,16 @@ int64_t integrateBlock(const core::Grid& grid, const FrameView& f, const VolumeV
         const float D = f.depth[pix];
         if (!(D >= f.min_depth && D <= f.max_depth)) continue;
         const float sd = D - z;
-        if (sd < -vol.band) continue;
-        if (sd <= vol.band) {
+        if (sd < -o.band) continue;
+        if (sd <= o.band) {
           if constexpr (kTsdf) {
             const float w = vol.weight[idx];
             vol.tsdf[idx] = (vol.tsdf[idx] * w + sd) / (w + 1.f);
             vol.weight[idx] = w + 1.f;
           }
           if constexpr (kSemantic) {
-            float* fv = vol.data_term + idx * K;
-            const float s = sd * vol.inv_band;
+            float* fv = vol.data_term + idx * vol.stride;
+            const float s = sd * o.inv_band;
             if constexpr (kSource == LabelSource::kOneHot) {
               const uint16_t l = f.labels[pix];
               if (l < free_label) {
@@ -94,7 +124,7 @@ int64_t integrateBlock(const core::Grid& grid, const FrameView& f, const VolumeV
             }
           }
         } else if constexpr (kSemantic) {
-          vol.data_term[idx * K + free_label] -= vol.free_cost;
+          if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
         } else {
           continue;  // plain TSDF: free space is not recorded
         }
@@ -106,14 +136,25 @@ int64_t integrateBlock(const core::Grid& grid, const FrameView& f, const VolumeV
   return updated;
 }
 
-using BlockFn = int64_t (*)(const core::Grid&, const FrameView&, const VolumeView&,
-                            const Eigen::Vector3i&, const Eigen::Vector3i&);
+template <typename Layout>
+using BoxFn = int64_t (*)(const Layout&, const FrameView&, const BandOptions&, const Eigen::Vector3i&,
+                          const Eigen::Vector3i&);
 
-template <LabelSource kSource>
-BlockFn selectBlockFn(bool semantic, bool tsdf) {
-  if (semantic && tsdf) return integrateBlock<kSource, true, true>;
-  if (semantic) return integrateBlock<kSource, true, false>;
-  return integrateBlock<kSource, false, true>;
+template <typename Layout, LabelSource kSource>
+BoxFn<Layout> selectForSource(bool semantic, bool tsdf) {
+  if (semantic && tsdf) return integrateBox<kSource, true, true, Layout>;
+  if (semantic) return integrateBox<kSource, true, false, Layout>;
+  return integrateBox<kSource, false, true, Layout>;
+}
+
+template <typename Layout>
+BoxFn<Layout> selectBoxFn(LabelSource source, bool semantic, bool tsdf) {
+  switch (source) {
+    case LabelSource::kOneHot: return selectForSource<Layout, LabelSource::kOneHot>(semantic, tsdf);
+    case LabelSource::kProbabilities: return selectForSource<Layout, LabelSource::kProbabilities>(semantic, tsdf);
+    case LabelSource::kUniform: break;
+  }
+  return selectForSource<Layout, LabelSource::kUniform>(semantic, tsdf);
 }
 
 }  // namespace
@@ -126,6 +167,60 @@ SemanticTsdfIntegrator::SemanticTsdfIntegrator(const IntegratorOptions& options)
     throw std::invalid_argument("IntegratorOptions: depth limits must be non-negative");
 }
 
+namespace {
+
+/// The frame as the kernels read it, after the checks every path shares; `K` = 0 for plain TSDF.
+struct PreparedFrame {
+  FrameView view;
+  LabelSource source = LabelSource::kUniform;
+  core::RigidTransform T_camera_world;
+};
+
+PreparedFrame prepareFrame(const char* fn, const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                           int K, const IntegratorOptions& options) {
+  if (frame.depth_m.width() != intrinsics.width || frame.depth_m.height() != intrinsics.height)
+    throw std::invalid_argument(std::string(fn) + ": depth image is " +
+                                std::to_string(frame.depth_m.width()) + "x" +
+                                std::to_string(frame.depth_m.height()) + " but the intrinsics are " +
+                                std::to_string(intrinsics.width) + "x" +
+                                std::to_string(intrinsics.height));
+  PreparedFrame out;
+  if (K > 0 && !frame.label_probs.empty()) {
+    if (frame.label_probs.channels() != K - 1)
+      throw std::invalid_argument(std::string(fn) + ": label probabilities have " +
+                                  std::to_string(frame.label_probs.channels()) +
+                                  " channels, expected K-1 = " + std::to_string(K - 1));
+    out.source = LabelSource::kProbabilities;
+  } else if (K > 0 && !frame.labels.empty()) {
+    for (uint16_t l : frame.labels.storage())
+      if (l != core::kNoLabel && l >= K - 1)
+        throw std::invalid_argument(std::string(fn) + ": label image holds class " +
+                                    std::to_string(l) + " but the dataset has only " +
+                                    std::to_string(K - 1) + " classes");
+    out.source = LabelSource::kOneHot;
+  }
+  out.T_camera_world = frame.T_world_camera.inverse();
+  const float max_depth = options.max_depth_m > 0 ? static_cast<float>(options.max_depth_m)
+                                                  : std::numeric_limits<float>::max();
+  const float min_depth = static_cast<float>(std::max(options.min_depth_m, 1e-6));
+  out.view = FrameView{frame.depth_m.data(),
+                       frame.depth_m.width(),
+                       frame.depth_m.height(),
+                       static_cast<float>(intrinsics.fx),
+                       static_cast<float>(intrinsics.fy),
+                       static_cast<float>(intrinsics.cx),
+                       static_cast<float>(intrinsics.cy),
+                       min_depth,
+                       max_depth,
+                       out.T_camera_world.rotation().cast<float>(),
+                       out.T_camera_world.translation().cast<float>(),
+                       frame.labels.empty() ? nullptr : frame.labels.data(),
+                       frame.label_probs.empty() ? nullptr : frame.label_probs.data()};
+  return out;
+}
+
+}  // namespace
+
 IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
                                                    const core::PinholeIntrinsics& intrinsics,
                                                    core::SemanticVolume* semantic,
@@ -135,80 +230,172 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   if (semantic && tsdf && !(semantic->grid == tsdf->grid))
     throw std::invalid_argument(std::string(fn) + ": semantic and TSDF volumes differ in grid");
   const core::Grid& grid = semantic ? semantic->grid : tsdf->grid;
-  if (frame.depth_m.width() != intrinsics.width || frame.depth_m.height() != intrinsics.height)
-    throw std::invalid_argument(std::string(fn) + ": depth image is " +
-                                std::to_string(frame.depth_m.width()) + "x" +
-                                std::to_string(frame.depth_m.height()) + " but the intrinsics are " +
-                                std::to_string(intrinsics.width) + "x" +
-                                std::to_string(intrinsics.height));
   const int K = semantic ? semantic->num_labels : 0;
   if (semantic && K < 2) throw std::invalid_argument(std::string(fn) + ": need K >= 2 labels");
-
-  LabelSource source = LabelSource::kUniform;
-  if (semantic && !frame.label_probs.empty()) {
-    if (frame.label_probs.channels() != K - 1)
-      throw std::invalid_argument(std::string(fn) + ": label probabilities have " +
-                                  std::to_string(frame.label_probs.channels()) +
-                                  " channels, expected K-1 = " + std::to_string(K - 1));
-    source = LabelSource::kProbabilities;
-  } else if (semantic && !frame.labels.empty()) {
-    for (uint16_t l : frame.labels.storage())
-      if (l != core::kNoLabel && l >= K - 1)
-        throw std::invalid_argument(std::string(fn) + ": label image holds class " +
-                                    std::to_string(l) + " but the dataset has only " +
-                                    std::to_string(K - 1) + " classes");
-    source = LabelSource::kOneHot;
-  }
-
+  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, options_);
   const float band = static_cast<float>(bandMetres(grid.voxel_size_m));
-  const float max_depth = options_.max_depth_m > 0 ? static_cast<float>(options_.max_depth_m)
-                                                   : std::numeric_limits<float>::max();
-  const float min_depth = static_cast<float>(std::max(options_.min_depth_m, 1e-6));
+  const BandOptions o{K, band, 1.f / band, options_.free_space_cost};
+  const DenseLayout vol{&grid,
+                        semantic ? semantic->data_term.data() : nullptr,
+                        semantic ? semantic->count.data() : nullptr,
+                        tsdf ? tsdf->tsdf.data() : nullptr,
+                        tsdf ? tsdf->weight.data() : nullptr,
+                        K};
+  const BoxFn<DenseLayout> box_fn = selectBoxFn<DenseLayout>(p.source, semantic != nullptr, tsdf != nullptr);
 
-  const core::RigidTransform T_camera_world = frame.T_world_camera.inverse();
-  FrameView f{frame.depth_m.data(),
-              frame.depth_m.width(),
-              frame.depth_m.height(),
-              static_cast<float>(intrinsics.fx),
-              static_cast<float>(intrinsics.fy),
-              static_cast<float>(intrinsics.cx),
-              static_cast<float>(intrinsics.cy),
-              min_depth,
-              max_depth,
-              T_camera_world.rotation().cast<float>(),
-              T_camera_world.translation().cast<float>(),
-              frame.labels.empty() ? nullptr : frame.labels.data(),
-              frame.label_probs.empty() ? nullptr : frame.label_probs.data()};
-  VolumeView vol{semantic ? semantic->data_term.data() : nullptr,
-                 semantic ? semantic->count.data() : nullptr,
-                 tsdf ? tsdf->tsdf.data() : nullptr,
-                 tsdf ? tsdf->weight.data() : nullptr,
-                 K,
-                 band,
-                 1.f / band,
-                 options_.free_space_cost};
-
-  BlockFn block_fn = nullptr;
-  switch (source) {
-    case LabelSource::kUniform: block_fn = selectBlockFn<LabelSource::kUniform>(semantic, tsdf); break;
-    case LabelSource::kOneHot: block_fn = selectBlockFn<LabelSource::kOneHot>(semantic, tsdf); break;
-    case LabelSource::kProbabilities:
-      block_fn = selectBlockFn<LabelSource::kProbabilities>(semantic, tsdf);
-      break;
-  }
-
-  const internal::BlockCuller culler(grid, frame.depth_m, intrinsics, T_camera_world, band,
-                                     min_depth, max_depth, /*need_free=*/semantic != nullptr);
+  const internal::BlockCuller culler(grid, frame.depth_m, intrinsics, p.T_camera_world, band,
+                                     p.view.min_depth, p.view.max_depth, /*need_free=*/semantic != nullptr);
   const int64_t num_blocks = culler.numBlocks();
   int64_t processed = 0, visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 8) reduction(+ : processed, visited, updated)
   for (int64_t b = 0; b < num_blocks; ++b) {
     processed += culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
       visited += int64_t(hi.x() - lo.x()) * (hi.y() - lo.y()) * (hi.z() - lo.z());
-      updated += block_fn(grid, f, vol, lo, hi);
+      updated += box_fn(vol, p.view, o, lo, hi);
     });
   }
   return {num_blocks, processed, visited, updated};
+}
+
+FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                                             core::BlockVolume* volume, const VoxelBox* crop) const {
+  const char* fn = "SemanticTsdfIntegrator::allocate";
+  if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
+  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, volume->numLabels(), options_);
+  const core::VoxelLattice& lattice = volume->lattice();
+  const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
+  FrameBlocks out;
+  out.first_new = volume->numBlocks();
+
+  // The frustum up to the farthest valid depth (plus the band), as a box of lattice voxels.
+  const float* depth = frame.depth_m.data();
+  const int64_t npix = int64_t(frame.depth_m.width()) * frame.depth_m.height();
+  float far = 0;
+#pragma omp parallel for reduction(max : far)
+  for (int64_t i = 0; i < npix; ++i)
+    if (depth[i] >= p.view.min_depth && depth[i] <= p.view.max_depth) far = std::max(far, depth[i]);
+  if (far == 0) return out;
+  const core::RigidTransform& T_wc = frame.T_world_camera;
+  Eigen::Vector3d pmin = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), pmax = -pmin;
+  for (int c = 0; c < 8; ++c) {
+    const double z = (c & 4) ? far + band : p.view.min_depth;
+    const double u = (c & 1) ? intrinsics.width : 0, v = (c & 2) ? intrinsics.height : 0;
+    const Eigen::Vector3d pc((u - 0.5 - intrinsics.cx) / intrinsics.fx * z, (v - 0.5 - intrinsics.cy) / intrinsics.fy * z, z);
+    const Eigen::Vector3d pw = T_wc * pc;
+    pmin = pmin.cwiseMin(pw);
+    pmax = pmax.cwiseMax(pw);
+  }
+  const double vs = lattice.voxel_size_m;
+  Eigen::Vector3i lo = ((pmin - lattice.origin_m) / vs).array().floor().cast<int>() - 1;
+  Eigen::Vector3i hi = ((pmax - lattice.origin_m) / vs).array().ceil().cast<int>() + 2;
+  if (crop) {
+    lo = lo.cwiseMax(crop->lo);
+    hi = hi.cwiseMin(crop->hi);
+    if ((lo.array() >= hi.array()).any()) return out;
+  }
+
+  // Blocks in that box the frame may update: super-blocks of 4³ blocks first, then blocks, both
+  // by the integrator's conservative culling test. Per super-block lists, concatenated in
+  // order, keep the allocation order independent of the thread count.
+  const core::Grid lgrid = internal::latticeGrid(lattice);
+  const internal::BlockCuller culler(lgrid, frame.depth_m, intrinsics, p.T_camera_world, band,
+                                     p.view.min_depth, p.view.max_depth, /*need_free=*/true);
+  constexpr int kSuper = 4 * core::kBlockSide;
+  const Eigen::Vector3i b0 = core::blockOf(lo), b1 = core::blockOf((hi.array() - 1).matrix());
+  const Eigen::Vector3i ns = ((b1 - b0).array() / 4 + 1).matrix();
+  const int64_t num_super = int64_t(ns.x()) * ns.y() * ns.z();
+  struct Candidate {
+    Eigen::Vector3i block;
+    bool band;
+  };
+  std::vector<std::vector<Candidate>> found(static_cast<size_t>(num_super));
+  const auto clip = [&](const Eigen::Vector3i& a, const Eigen::Vector3i& b, Eigen::Vector3i* clo, Eigen::Vector3i* chi) {
+    *clo = a.cwiseMax(lo);
+    *chi = b.cwiseMin(hi);
+    return ((*clo).array() < (*chi).array()).all();
+  };
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int64_t n = 0; n < num_super; ++n) {
+    const Eigen::Vector3i sc = b0 + 4 * Eigen::Vector3i(static_cast<int>(n % ns.x()), static_cast<int>((n / ns.x()) % ns.y()),
+                                                        static_cast<int>(n / (int64_t(ns.x()) * ns.y())));
+    Eigen::Vector3i slo, shi;
+    if (!clip(sc * core::kBlockSide, sc * core::kBlockSide + Eigen::Vector3i::Constant(kSuper), &slo, &shi) ||
+        !culler.mayUpdate(slo, shi))
+      continue;
+    for (int c = 0; c < 64; ++c) {
+      const Eigen::Vector3i bc = sc + Eigen::Vector3i(c & 3, (c >> 2) & 3, c >> 4);
+      Eigen::Vector3i blo, bhi;
+      if (!clip(bc * core::kBlockSide, (bc.array() + 1).matrix() * core::kBlockSide, &blo, &bhi)) continue;
+      const internal::BlockCuller::Reach r = culler.reach(blo, bhi);
+      if (r.band || r.free) found[static_cast<size_t>(n)].push_back({bc, r.band});
+    }
+  }
+
+  // Reserve the memory up front, so that a scene too large fails with a clear message.
+  uint64_t new_bytes = 0;
+  for (const auto& list : found)
+    for (const Candidate& c : list) {
+      const int32_t slot = volume->index().find(c.block);
+      if (slot == core::BlockIndex::kAbsent)
+        new_bytes += volume->countBytes() + (volume->hasFeatures() ? volume->featureBytes() : 0) +
+                     (c.band ? volume->surfaceBytes() : 0);
+      else if (c.band && !volume->block(slot).surface)
+        new_bytes += volume->surfaceBytes();
+    }
+  if (new_bytes > 0)
+    core::checkAllocation(new_bytes, "the voxel blocks of the next frame (" + std::to_string(volume->numBlocks()) +
+                                         " blocks, " + core::formatBytes(volume->bytes()) + " held)");
+  for (const auto& list : found)
+    for (const Candidate& c : list) {
+      const int32_t slot = volume->allocate(c.block);
+      if (c.band && !volume->block(slot).surface) {
+        volume->allocateSurface(slot);
+        out.new_surfaces.push_back(slot);
+      }
+      out.slots.push_back(slot);
+    }
+  return out;
+}
+
+IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                                                   core::BlockVolume* volume, const FrameBlocks& blocks,
+                                                   const VoxelBox* crop) const {
+  const char* fn = "SemanticTsdfIntegrator::integrate";
+  if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
+  const int K = volume->numLabels();
+  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, options_);
+  const core::VoxelLattice& lattice = volume->lattice();
+  const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
+  const BandOptions o{K, band, 1.f / band, options_.free_space_cost};
+  const BoxFn<BlockLayout> box_fn = selectBoxFn<BlockLayout>(p.source, true, true);
+  const core::Grid lgrid = internal::latticeGrid(lattice);
+  const internal::BlockCuller culler(lgrid, frame.depth_m, intrinsics, p.T_camera_world, band,
+                                     p.view.min_depth, p.view.max_depth, /*need_free=*/true);
+  const int64_t n = static_cast<int64_t>(blocks.slots.size());
+  int64_t visited = 0, updated = 0;
+#pragma omp parallel for schedule(dynamic, 4) reduction(+ : visited, updated)
+  for (int64_t i = 0; i < n; ++i) {
+    core::VoxelBlock& b = volume->block(blocks.slots[static_cast<size_t>(i)]);
+    const Eigen::Vector3i first = volume->index().coords(blocks.slots[static_cast<size_t>(i)]) * core::kBlockSide;
+    Eigen::Vector3i lo = first, hi = (first.array() + core::kBlockSide).matrix();
+    if (crop) {
+      lo = lo.cwiseMax(crop->lo);
+      hi = hi.cwiseMin(crop->hi);
+    }
+    float* surface = b.surface.get();
+    const BlockLayout vol{&lattice,
+                          first,
+                          surface ? surface + 2 * core::kBlockVoxels : nullptr,
+                          b.count.get(),
+                          surface,
+                          surface ? surface + core::kBlockVoxels : nullptr,
+                          K - 1};
+    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi) {
+      visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
+      updated += box_fn(vol, p.view, o, slo, shi);
+    });
+  }
+  return {n, n, visited, updated};
 }
 
 }  // namespace semfuse::fusion

@@ -2,12 +2,14 @@
 /// @file Projective integration of one depth frame into a sensor's semantic data term and
 /// classic TSDF (docs/method.md §3).
 
+#include "core/block_volume.h"
 #include "core/camera.h"
 #include "core/frame.h"
 #include "core/semantic_volume.h"
 #include "core/tsdf_volume.h"
 
 #include <cstdint>
+#include <vector>
 
 namespace semfuse::fusion {
 
@@ -21,8 +23,20 @@ struct IntegratorOptions {
   double max_depth_m = 0;
 };
 
+/// A box [lo, hi) of lattice voxels.
+struct VoxelBox {
+  Eigen::Vector3i lo, hi;
+};
+
+/// The blocks of a BlockVolume one frame may update (SemanticTsdfIntegrator::allocate).
+struct FrameBlocks {
+  std::vector<int32_t> slots;  ///< every block to visit, allocated
+  size_t first_new = 0;        ///< slots from here on were allocated for this frame
+  std::vector<int32_t> new_surfaces;  ///< blocks given their surface tier for this frame
+};
+
 struct IntegrationStats {
-  int64_t blocks_total = 0;      ///< 8³ blocks in the grid
+  int64_t blocks_total = 0;      ///< 8³ blocks in the grid (blocks allocated for the frame)
   int64_t blocks_processed = 0;  ///< blocks that survived frustum and depth-range culling
   int64_t voxels_visited = 0;    ///< voxels projected (those of 4³ sub-blocks kept by culling)
   int64_t voxels_updated = 0;    ///< voxels whose data term or TSDF changed
@@ -50,6 +64,18 @@ class SemanticTsdfIntegrator {
   /// size does not match the intrinsics, the volumes' grids differ, or a label exceeds K−2.
   IntegrationStats integrate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
                              core::SemanticVolume* semantic, core::TsdfVolume* tsdf) const;
+
+  /// Sparse fusion, step 1: allocates in `volume` every block the frame may update (band or
+  /// free space, by the same conservative culling), with its surface tier where the band may
+  /// reach it; nothing outside `crop` when given. Throws std::invalid_argument naming the
+  /// memory held when the new blocks do not fit in the available memory.
+  FrameBlocks allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                       core::BlockVolume* volume, const VoxelBox* crop = nullptr) const;
+  /// Step 2: the same updates as the dense integrate(), into the blocks `blocks` (then
+  /// BlockVolume::releaseUnused drops what the frame did not touch).
+  IntegrationStats integrate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                             core::BlockVolume* volume, const FrameBlocks& blocks,
+                             const VoxelBox* crop = nullptr) const;
 
   const IntegratorOptions& options() const { return options_; }
   double bandMetres(double voxel_size_m) const { return options_.band_voxels * voxel_size_m; }

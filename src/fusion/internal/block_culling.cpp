@@ -20,7 +20,7 @@ BlockCuller::BlockCuller(const core::Grid& grid, const core::DepthImage& depth_m
   }
 }
 
-bool BlockCuller::mayUpdate(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+BlockCuller::Reach BlockCuller::reach(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
   // Camera-frame z range and image footprint of the box's voxel centres. Perspective maps
   // segments to segments, so the projected corners bound the projection of the whole box.
   const double* T = T_;
@@ -46,7 +46,7 @@ bool BlockCuller::mayUpdate(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi
     vmin = std::min(vmin, v);
     vmax = std::max(vmax, v);
   }
-  if (zmax < min_depth_) return false;
+  if (zmax < min_depth_) return {};
   const int w = K_.width, h = K_.height;
   int u0 = 0, u1 = w - 1, v0 = 0, v1 = h - 1;
   if (!behind) {  // a box straddling the camera plane keeps the whole image
@@ -55,14 +55,15 @@ bool BlockCuller::mayUpdate(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi
     u1 = std::min(w - 1, static_cast<int>(std::floor(umax + 0.5)) + 1);
     v0 = std::max(0, static_cast<int>(std::floor(vmin + 0.5)) - 1);
     v1 = std::min(h - 1, static_cast<int>(std::floor(vmax + 0.5)) + 1);
-    if (u0 > u1 || v0 > v1) return false;
+    if (u0 > u1 || v0 > v1) return {};
   }
   float dmin, dmax;
-  if (!tiles_.range(u0, v0, u1, v1, &dmin, &dmax)) return false;
+  if (!tiles_.range(u0, v0, u1, v1, &dmin, &dmax)) return {};
   const double slack = band_ + 1e-3;  // single-precision voxel loops, see above
-  const bool may_hit_band = zmax >= dmin - slack && zmin <= dmax + slack;
-  const bool may_be_free = need_free_ && zmin < dmax - band_ + 1e-3;
-  return may_hit_band || may_be_free;
+  Reach r;
+  r.band = zmax >= dmin - slack && zmin <= dmax + slack;
+  r.free = zmin < dmax - band_ + 1e-3;
+  return r;
 }
 
 }  // namespace semfuse::fusion::internal

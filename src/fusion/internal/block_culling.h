@@ -5,6 +5,7 @@
 
 #include "core/camera.h"
 #include "core/grid.h"
+#include "core/voxel_blocks.h"
 #include "core/pose.h"
 #include "fusion/internal/depth_tiles.h"
 
@@ -12,11 +13,28 @@
 
 namespace semfuse::fusion::internal {
 
+/// A grid whose voxel centres are the lattice's: the culler reads only centres, so it serves
+/// blocks anywhere on the lattice.
+inline core::Grid latticeGrid(const core::VoxelLattice& lattice) {
+  core::Grid g;
+  g.origin_m = lattice.origin_m;
+  g.voxel_size_m = lattice.voxel_size_m;
+  return g;
+}
+
 class BlockCuller {
  public:
   static constexpr int kBlock = 8;
   static constexpr int kSubBlock = kBlock / 2;
 
+  /// What a frame can do to a box of voxels, conservatively.
+  struct Reach {
+    bool band = false;  ///< some voxel may fall into the band
+    bool free = false;  ///< some voxel may lie in front of the band (free space)
+  };
+
+  /// `grid` gives the voxel centres (any integer voxel coordinates, so a grid with the fusion
+  /// lattice's origin serves blocks anywhere) and, for visitBlock, the dims.
   /// `need_free`: voxels in front of the band are updates too (the semantic data term).
   BlockCuller(const core::Grid& grid, const core::DepthImage& depth_m,
               const core::PinholeIntrinsics& K, const core::RigidTransform& T_camera_world,
@@ -24,8 +42,8 @@ class BlockCuller {
 
   int64_t numBlocks() const { return int64_t(nb_.x()) * nb_.y() * nb_.z(); }
 
-  /// Calls visit(lo, hi) for each 4³ sub-block [lo, hi) of block `b` that may be updated.
-  /// Returns false (visiting nothing) when the whole block is culled. Thread-safe.
+  /// Calls visit(lo, hi) for each 4³ sub-block [lo, hi) of block `b` of the grid that may be
+  /// updated. Returns false (visiting nothing) when the whole block is culled. Thread-safe.
   template <typename Visit>
   bool visitBlock(int64_t b, Visit&& visit) const {
     const Eigen::Vector3i bc(static_cast<int>(b % nb_.x()), static_cast<int>((b / nb_.x()) % nb_.y()),
@@ -33,6 +51,13 @@ class BlockCuller {
     const Eigen::Vector3i lo = bc * kBlock;
     const Eigen::Vector3i hi = (lo.array() + kBlock).min(grid_.dims.array());
     if (!mayUpdate(lo, hi)) return false;
+    visitSubBlocks(lo, hi, visit);
+    return true;
+  }
+
+  /// Calls visit(lo, hi) for each 4³ sub-block of the block [lo, hi) that may be updated.
+  template <typename Visit>
+  void visitSubBlocks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Visit&& visit) const {
     // Second level: the footprint of a 4³ sub-block is much tighter (surfaces seen at grazing
     // angles span a wide depth range under a whole block's footprint).
     for (int c = 0; c < 8; ++c) {
@@ -43,11 +68,15 @@ class BlockCuller {
       if ((slo.array() >= shi.array()).any() || !mayUpdate(slo, shi)) continue;
       visit(slo, shi);
     }
-    return true;
+  }
+
+  Reach reach(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
+  bool mayUpdate(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+    const Reach r = reach(lo, hi);
+    return r.band || (need_free_ && r.free);
   }
 
  private:
-  bool mayUpdate(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
 
   const core::Grid& grid_;
   const core::PinholeIntrinsics& K_;

@@ -1,0 +1,93 @@
+#pragma once
+/// @file One sensor's fused volumes — semantic data term, count, TSDF, features — stored sparsely
+/// in 8³ voxel blocks (docs/method.md §3), and the dense boxes the rest of the pipeline reads.
+
+#include "core/feature_volume.h"
+#include "core/semantic_volume.h"
+#include "core/tsdf_volume.h"
+#include "core/voxel_blocks.h"
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace semfuse::core {
+
+/// The storage of one allocated block, in tiers so that the large free-space interior of a scene
+/// costs 4 bytes per voxel:
+/// * `count`, always: the observations n_s of each voxel (band and free space);
+/// * `surface`, once the band reached the block: per voxel the TSDF, its weight (= the band
+///   observations) and the K − 1 class sums of the data term, laid out as [tsdf × 512,
+///   weight × 512, classes × 512 × (K − 1), label fastest];
+/// * `features` and `ncc_count`, with features: the FeatureVolume sums of every voxel.
+/// The free-space channel of the data term is not stored: every observation is either in the
+/// band (it adds 1 to the weight) or in front of it (it adds −free_space_cost to the free
+/// channel), so that channel is −free_space_cost · (count − weight), exactly.
+struct VoxelBlock {
+  std::unique_ptr<uint32_t[]> count;
+  std::unique_ptr<float[]> surface;
+  std::unique_ptr<float[]> features;
+  std::unique_ptr<uint32_t[]> ncc_count;
+};
+
+class BlockVolume {
+ public:
+  /// `truncation_m`: the TSDF value of unobserved voxels (the band in metres).
+  BlockVolume(const VoxelLattice& lattice, int num_labels, float truncation_m, float free_space_cost);
+
+  const VoxelLattice& lattice() const { return lattice_; }
+  int numLabels() const { return num_labels_; }
+  float truncation() const { return truncation_m_; }
+  float freeSpaceCost() const { return free_space_cost_; }
+  bool hasFeatures() const { return features_; }
+  /// Allocate feature storage for every block from now on (existing blocks included).
+  void enableFeatures();
+
+  const BlockIndex& index() const { return index_; }
+  size_t numBlocks() const { return blocks_.size(); }
+  size_t numSurfaceBlocks() const { return surface_blocks_; }
+  VoxelBlock& block(int32_t slot) { return blocks_[static_cast<size_t>(slot)]; }
+  const VoxelBlock& block(int32_t slot) const { return blocks_[static_cast<size_t>(slot)]; }
+
+  /// The slot of `coords`, allocating the block (count, and features if enabled) when absent.
+  int32_t allocate(const Eigen::Vector3i& coords);
+  /// Gives block `slot` its surface tier if it has none.
+  void allocateSurface(int32_t slot);
+  /// Drops the blocks appended since slot `first` whose voxels were never observed, and the
+  /// surface tiers in `new_surfaces` whose weights are all zero: what a frame's conservative
+  /// allocation reserved but did not use.
+  void releaseUnused(size_t first, const std::vector<int32_t>& new_surfaces);
+
+  /// Bytes held by the blocks.
+  uint64_t bytes() const;
+  /// Bytes of one block's tiers.
+  static uint64_t countBytes() { return kBlockVoxels * sizeof(uint32_t); }
+  uint64_t surfaceBytes() const { return uint64_t(kBlockVoxels) * (num_labels_ + 1) * sizeof(float); }
+  uint64_t featureBytes() const { return uint64_t(kBlockVoxels) * (kNumFeatures * sizeof(float) + sizeof(uint32_t)); }
+
+  /// The voxel box [lo, hi) of the allocated blocks; false when nothing was observed.
+  bool bounds(Eigen::Vector3i* lo, Eigen::Vector3i* hi) const { return index_.voxelBounds(lo, hi); }
+
+  /// Dense copies of any box `grid` of the lattice (voxels outside every block are
+  /// unobserved: count 0, TSDF at the truncation, weight 0). Throw std::invalid_argument when
+  /// the grid is not on the lattice; features() also when features are not enabled.
+  SemanticVolume semantic(const Grid& grid) const;
+  TsdfVolume tsdf(const Grid& grid) const;
+  FeatureVolume features(const Grid& grid) const;
+
+ private:
+  /// Calls fn(block, block-local voxel index, dense index) for every voxel of `grid` that lies
+  /// in an allocated block; parallel over the grid's z-slices.
+  template <typename Fn>
+  void forEachStoredVoxel(const Grid& grid, Fn&& fn) const;
+
+  VoxelLattice lattice_;
+  int num_labels_;
+  float truncation_m_, free_space_cost_;
+  bool features_ = false;
+  BlockIndex index_;
+  std::vector<VoxelBlock> blocks_;
+  size_t surface_blocks_ = 0;
+};
+
+}  // namespace semfuse::core

@@ -1,0 +1,191 @@
+// Sparse fusion into voxel blocks against the dense integrator: the same numbers, on any box.
+#include "fusion/feature_extractor.h"
+#include "fusion/semantic_tsdf_integrator.h"
+
+#include "common/synthetic.h"
+#include "core/block_volume.h"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace semfuse::fusion {
+namespace {
+
+using test::tinyCamera;
+
+constexpr int kLabels = 3;
+
+// Views of a box from cameras around it, with one-hot labels and a few isolated outliers.
+std::vector<core::Frame> boxViews(const core::PinholeIntrinsics& K, int n) {
+  std::vector<core::Frame> frames;
+  std::mt19937 rng(7);
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    core::Frame f;
+    f.T_world_camera = test::lookAt({1.2 * std::cos(a), 1.2 * std::sin(a), 0.5}, {0, 0, 0.1});
+    f.depth_m = test::boxDepth(K, f.T_world_camera, {-0.2, -0.15, 0}, {0.2, 0.15, 0.3});
+    for (int k = 0; k < 20; ++k) {
+      const int u = std::uniform_int_distribution<int>(0, K.width - 1)(rng);
+      const int v = std::uniform_int_distribution<int>(0, K.height - 1)(rng);
+      if (f.depth_m(u, v) > 0) f.depth_m(u, v) *= 0.7f;
+    }
+    f.labels = core::LabelImage(K.width, K.height, 1, static_cast<uint16_t>(i % 2));
+    frames.push_back(std::move(f));
+  }
+  return frames;
+}
+
+core::VoxelLattice latticeOf(const core::Grid& grid) { return {grid.origin_m, grid.voxel_size_m}; }
+
+struct Dense {
+  core::SemanticVolume semantic;
+  core::TsdfVolume tsdf;
+  core::FeatureVolume features;
+};
+
+Dense fuseDense(const std::vector<core::Frame>& frames, const core::PinholeIntrinsics& K, const core::Grid& grid) {
+  Dense d{core::SemanticVolume(grid, kLabels), core::TsdfVolume(grid, 0.04f), core::FeatureVolume(grid)};
+  for (const auto& f : frames) {
+    SemanticTsdfIntegrator().integrate(f, K, &d.semantic, &d.tsdf);
+    FeatureExtractor().extract(f, K, 0, &d.features);
+  }
+  return d;
+}
+
+void fuseBlocks(const std::vector<core::Frame>& frames, const core::PinholeIntrinsics& K, core::BlockVolume* volume,
+                const VoxelBox* crop = nullptr) {
+  const SemanticTsdfIntegrator integrator;
+  const FeatureExtractor extractor;
+  for (const auto& f : frames) {
+    const FrameBlocks blocks = integrator.allocate(f, K, volume, crop);
+    integrator.integrate(f, K, volume, blocks, crop);
+    if (volume->hasFeatures()) extractor.extract(f, K, 0, volume, blocks, crop);
+    volume->releaseUnused(blocks.first_new, blocks.new_surfaces);
+  }
+}
+
+void expectEqualToDense(const core::BlockVolume& blocks, const Dense& dense) {
+  const core::Grid& grid = dense.semantic.grid;
+  const core::SemanticVolume s = blocks.semantic(grid);
+  const core::TsdfVolume t = blocks.tsdf(grid);
+  EXPECT_EQ(s.count, dense.semantic.count);
+  EXPECT_EQ(s.data_term, dense.semantic.data_term);
+  EXPECT_EQ(t.tsdf, dense.tsdf.tsdf);
+  EXPECT_EQ(t.weight, dense.tsdf.weight);
+  if (blocks.hasFeatures()) {
+    const core::FeatureVolume f = blocks.features(grid);
+    EXPECT_EQ(f.sum, dense.features.sum);
+    EXPECT_EQ(f.count, dense.features.count);
+    EXPECT_EQ(f.ncc_count, dense.features.ncc_count);
+  }
+}
+
+TEST(BlockFusion, CroppedToAGridEqualsDenseFusionOnIt) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::Grid grid = core::Grid::fromBounds({-0.5, -0.5, -0.1}, {0.5, 0.5, 0.6}, 0.02);
+  const auto frames = boxViews(K, 6);
+  const Dense dense = fuseDense(frames, K, grid);
+  core::BlockVolume blocks(latticeOf(grid), kLabels, 0.04f, 0.5f);
+  blocks.enableFeatures();
+  const VoxelBox crop{Eigen::Vector3i::Zero(), grid.dims};
+  fuseBlocks(frames, K, &blocks, &crop);
+  expectEqualToDense(blocks, dense);
+  int64_t observed = 0;
+  for (uint32_t c : dense.semantic.count) observed += c > 0;
+  EXPECT_GT(observed, 20000);
+  Eigen::Vector3i lo, hi;
+  ASSERT_TRUE(blocks.bounds(&lo, &hi));
+  EXPECT_TRUE((lo.array() >= 0).all() && (hi.array() <= ((grid.dims.array() + 7) / 8) * 8).all());
+}
+
+TEST(BlockFusion, UnboundedFusionHoldsEverythingADenseGridAroundTheScenesSees) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  // Large enough for every camera and everything behind the box's far side within the band.
+  const core::Grid grid = core::Grid::fromBounds({-1.4, -1.4, -0.2}, {1.4, 1.4, 0.9}, 0.02);
+  const auto frames = boxViews(K, 5);
+  const Dense dense = fuseDense(frames, K, grid);
+  core::BlockVolume blocks(latticeOf(grid), kLabels, 0.04f, 0.5f);
+  fuseBlocks(frames, K, &blocks);
+  expectEqualToDense(blocks, dense);
+  // Nothing beyond the dense grid (which the dense result shows to hold every update) and no
+  // block without an observed voxel; surface tiers only where the band was.
+  Eigen::Vector3i lo, hi;
+  ASSERT_TRUE(blocks.bounds(&lo, &hi));
+  EXPECT_TRUE((lo.array() >= 0).all() && (hi.array() <= ((grid.dims.array() + 7) / 8) * 8).all());
+  size_t surfaces = 0;
+  for (size_t s = 0; s < blocks.numBlocks(); ++s) {
+    const core::VoxelBlock& b = blocks.block(static_cast<int32_t>(s));
+    ASSERT_TRUE(std::any_of(b.count.get(), b.count.get() + core::kBlockVoxels, [](uint32_t c) { return c > 0; }));
+    if (!b.surface) continue;
+    ++surfaces;
+    const float* w = b.surface.get() + core::kBlockVoxels;
+    ASSERT_TRUE(std::any_of(w, w + core::kBlockVoxels, [](float x) { return x > 0; }));
+  }
+  EXPECT_EQ(surfaces, blocks.numSurfaceBlocks());
+  // The free space between the cameras and the box needs counts only: most blocks have no surface.
+  EXPECT_LT(2 * surfaces, blocks.numBlocks());
+  EXPECT_EQ(blocks.bytes(), blocks.numBlocks() * core::BlockVolume::countBytes() + surfaces * blocks.surfaceBytes());
+  // And far fewer voxels than the bounding grid's.
+  EXPECT_LT(blocks.numBlocks() * core::kBlockVoxels, static_cast<size_t>(grid.numVoxels()) / 2);
+}
+
+TEST(BlockFusion, ResultIsIndependentOfThreadCount) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::VoxelLattice lattice{{0.013, -0.007, 0.002}, 0.02};
+  const auto frames = boxViews(K, 4);
+  core::BlockVolume a(lattice, kLabels, 0.04f, 0.5f), b(lattice, kLabels, 0.04f, 0.5f);
+  a.enableFeatures();
+  b.enableFeatures();
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  fuseBlocks(frames, K, &a);
+  omp_set_num_threads(std::max(2, threads));
+  fuseBlocks(frames, K, &b);
+  omp_set_num_threads(threads);
+  ASSERT_EQ(a.numBlocks(), b.numBlocks());
+  Eigen::Vector3i lo, hi;
+  ASSERT_TRUE(a.bounds(&lo, &hi));
+  const core::Grid box = lattice.box(lo, hi);
+  EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
+  EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
+  EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+}
+
+TEST(BlockFusion, DenseBoxesMustLieOnTheLattice) {
+  const core::BlockVolume blocks({{0, 0, 0}, 0.05}, kLabels, 0.1f, 0.5f);
+  core::Grid g = core::Grid::fromBounds({0, 0, 0}, {1, 1, 1}, 0.05);
+  g.origin_m = {0.1, -0.25, 2.0};  // whole voxels away: fine, and unobserved
+  const core::SemanticVolume s = blocks.semantic(g);
+  EXPECT_TRUE(std::all_of(s.count.begin(), s.count.end(), [](uint32_t c) { return c == 0; }));
+  EXPECT_EQ(blocks.tsdf(g).tsdf[0], 0.1f);
+  g.origin_m.x() += 0.01;  // a fifth of a voxel off
+  EXPECT_THROW(blocks.semantic(g), std::invalid_argument);
+  g.origin_m.x() -= 0.01;
+  g.voxel_size_m = 0.04;
+  EXPECT_THROW(blocks.tsdf(g), std::invalid_argument);
+  EXPECT_THROW(blocks.features(core::Grid::fromBounds({0, 0, 0}, {1, 1, 1}, 0.05)), std::invalid_argument);
+}
+
+TEST(BlockIndex, CompactingTheTailKeepsOrderAndLookups) {
+  core::BlockIndex index;
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(index.insert({i, -i, 2 * i}), i);
+  EXPECT_EQ(index.insert({3, -3, 6}), 3);  // present: same slot
+  EXPECT_EQ(index.compactTail(2, {3, 5}), 4u);
+  EXPECT_EQ(index.find({0, 0, 0}), 0);
+  EXPECT_EQ(index.find({1, -1, 2}), 1);
+  EXPECT_EQ(index.find({3, -3, 6}), 2);
+  EXPECT_EQ(index.find({5, -5, 10}), 3);
+  EXPECT_EQ(index.find({2, -2, 4}), core::BlockIndex::kAbsent);
+  EXPECT_EQ(index.find({4, -4, 8}), core::BlockIndex::kAbsent);
+  EXPECT_EQ(index.coords(3), Eigen::Vector3i(5, -5, 10));
+  EXPECT_THROW(index.insert({core::BlockIndex::kCoordLimit, 0, 0}), std::out_of_range);
+  EXPECT_EQ(core::blockOf({-1, -8, -9}), Eigen::Vector3i(-1, -1, -2));
+  EXPECT_EQ(core::blockOf({0, 7, 8}), Eigen::Vector3i(0, 0, 1));
+}
+
+}  // namespace
+}  // namespace semfuse::fusion
