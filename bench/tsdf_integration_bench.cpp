@@ -1,12 +1,14 @@
-// Plain TSDF integration throughput: semfuse vs Open3D's ScalableTSDFVolume, same frames, same
-// voxel size and truncation, measured in the same run. Frames are decoded before timing, so
-// only integration is measured. Usage:
+// TSDF integration throughput: semfuse vs Open3D's ScalableTSDFVolume, same frames, same voxel
+// size and truncation, measured in the same run. Frames are decoded before timing, so only
+// integration is measured. semfuse rows: the plain TSDF on a dense grid (the box the sparse
+// fusion found), and what `semfuse fuse` does — semantic data term + TSDF into voxel blocks,
+// unbounded — and the features on the dense grid. Usage:
 //   bench_tsdf_integration [DATASET=../shared/data/7scenes-50] [--repeats N] [--voxel-sizes 0.02,0.01]
 #include "core/timer.h"
 #include "core/tsdf_volume.h"
 #include "core/feature_volume.h"
 #include "fusion/feature_extractor.h"
-#include "fusion/scene_bounds.h"
+#include "fusion/multi_sensor_fuser.h"
 #include "fusion/semantic_tsdf_integrator.h"
 #include "io/dataset_reader.h"
 
@@ -69,18 +71,29 @@ int main(int argc, char** argv) {
       auto rgbd = open3d::geometry::RGBDImage(color, depth);
       o3d_frames.push_back(rgbd);
     }
-    const auto bounds = fusion::estimateSceneBounds({&stream}, {4, 0.05, max_depth_m});
     const open3d::camera::PinholeCameraIntrinsic o3d_K(K.width, K.height, K.fx, K.fy, K.cx, K.cy);
     std::printf("TSDF integration of %zu frames (%dx%d) from %s, %d threads, median of %d runs\n",
                 frames.size(), K.width, K.height, dataset_path.c_str(), omp_get_max_threads(),
                 repeats);
     std::printf("%-8s %-16s %10s %10s %12s\n", "voxel", "method", "seconds", "frames/s", "voxels");
     for (double vs : voxel_sizes) {
-      const core::Grid grid = core::Grid::fromBounds(bounds.first, bounds.second, vs);
       fusion::IntegratorOptions opt;
       opt.band_voxels = 2.0;
       opt.max_depth_m = max_depth_m;
       const fusion::SemanticTsdfIntegrator integrator(opt);
+      // Sparse fusion as `semfuse fuse` runs it; its box is the dense rows' grid.
+      std::vector<double> blocks_t;
+      core::Grid grid;
+      size_t num_blocks = 0;
+      for (int r = 0; r < repeats; ++r) {
+        fusion::MultiSensorFuser fuser(core::VoxelLattice{Eigen::Vector3d::Zero(), vs}, ds.labels.numLabels(),
+                                       {stream.info().name}, opt);
+        const core::Stopwatch t;
+        for (const auto& f : frames) fuser.integrate(0, f, K);
+        blocks_t.push_back(t.seconds());
+        grid = fuser.grid();
+        num_blocks = fuser.blocks(0).numBlocks();
+      }
       const double trunc = integrator.bandMetres(vs);
       std::vector<double> ours, peer;
       for (int r = 0; r < repeats; ++r) {
@@ -118,6 +131,9 @@ int main(int argc, char** argv) {
       std::printf("%-8.3f ratio semfuse/open3d throughput: %.2fx\n", vs, b / a);
       std::printf("%-8.3f %-16s %10.3f %10.1f   (%.2fx plain TSDF)\n", vs, "semantic+tsdf",
                   median(semantic_t), frames.size() / median(semantic_t), median(semantic_t) / a);
+      std::printf("%-8.3f %-16s %10.3f %10.1f   (%.2fx plain TSDF, %.2fx open3d; %zu blocks = %.1f%% of the box)\n", vs,
+                  "blocks sem+tsdf", median(blocks_t), frames.size() / median(blocks_t), median(blocks_t) / a,
+                  b / median(blocks_t), num_blocks, 100.0 * num_blocks * core::kBlockVoxels / grid.numVoxels());
       std::printf("%-8.3f %-16s %10.3f %10.1f   (%.2fx plain TSDF)\n", vs, "features (d,g)",
                   median(feature_t), frames.size() / median(feature_t), median(feature_t) / a);
     }

@@ -103,7 +103,7 @@ Examples:
       ->capture_default_str();
   cmd->add_option("--bounds", args->bounds,
                   "Scene box xmin,ymin,zmin,xmax,ymax,zmax in world metres (default: the "
-                  "dataset's, else estimated from the frames)")
+                  "dataset's, else unbounded: the box of everything the frames observe)")
       ->delimiter(',');
   cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();

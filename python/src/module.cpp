@@ -451,7 +451,8 @@ PYBIND11_MODULE(_semfuse, m) {
         py::arg("progress") = py::none(),
         "Fuses every sensor (or `sensors`) into its own semantic TSDF volume on one grid, as `semfuse fuse`: the "
         "grid from `bounds` ((xmin, ymin, zmin, xmax, ymax, zmax)), else the ground truth's, the dataset's, or "
-        "estimated from the frames. progress(stage, done, total) is called as frames are integrated.");
+        "the box of what the frames observe (sparse blocks: nothing cut off). progress(stage, done, total) is called "
+        "as frames are integrated.");
 
   py::class_<nn::ReconstructionModel>(m, "Model", "A trained model: confidence networks and the unrolled primal-dual reconstruction network.")
       .def(py::init([](const std::string& path) {

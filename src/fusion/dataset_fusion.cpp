@@ -1,7 +1,6 @@
 #include "fusion/dataset_fusion.h"
 
 #include "core/timer.h"
-#include "fusion/scene_bounds.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,11 +8,8 @@
 
 namespace semfuse::fusion {
 
-SceneGrid chooseSceneGrid(const core::Dataset& dataset,
-                          const std::vector<const core::SensorStream*>& streams,
-                          const DatasetFusionOptions& options, const ProgressFn& progress) {
+SceneGrid chooseSceneGrid(const core::Dataset& dataset, const DatasetFusionOptions& options) {
   SceneGrid out;
-  const core::Stopwatch clock;
   const double vs = options.voxel_size_m;
   if (options.grid) {
     out.grid = *options.grid;
@@ -29,17 +25,7 @@ SceneGrid chooseSceneGrid(const core::Dataset& dataset,
     out.grid = core::Grid::fromBounds(dataset.bounds_m->first, dataset.bounds_m->second, vs);
     out.source = "dataset";
   } else {
-    if (progress) progress("bounds", 0, 1);
-    BoundsOptions bo;
-    bo.min_depth_m = options.integrator.min_depth_m;
-    bo.max_depth_m = options.integrator.max_depth_m;
-    bo.margin_m = 2 * options.integrator.band_voxels * vs;
-    bo.frame_step = options.frame_step;
-    const auto bounds = estimateSceneBounds(streams, bo);
-    out.grid = core::Grid::fromBounds(bounds.first, bounds.second, vs);
-    out.source = "estimated";
-    if (progress) progress("bounds", 1, 1);
-    out.seconds = clock.seconds();
+    out.source = "observed";
   }
   return out;
 }
@@ -70,11 +56,14 @@ DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptio
     out.sensor_names.push_back(s->info().name);
   }
 
-  const SceneGrid grid = chooseSceneGrid(dataset, streams, options, progress);
+  if (!(options.voxel_size_m > 0) || !std::isfinite(options.voxel_size_m))
+    throw std::invalid_argument("the voxel size must be positive");
+  const SceneGrid grid = chooseSceneGrid(dataset, options);
   out.bounds_source = grid.source;
-  out.bounds_seconds = grid.seconds;
-  out.fuser = std::make_unique<MultiSensorFuser>(grid.grid, dataset.labels.numLabels(),
-                                                 out.sensor_names, options.integrator);
+  const int K = dataset.labels.numLabels();
+  out.fuser = grid.grid ? std::make_unique<MultiSensorFuser>(*grid.grid, K, out.sensor_names, options.integrator)
+                        : std::make_unique<MultiSensorFuser>(core::VoxelLattice{Eigen::Vector3d::Zero(), options.voxel_size_m},
+                                                             K, out.sensor_names, options.integrator);
   if (options.features) out.fuser->enableFeatures();
   for (size_t s = 0; s < streams.size(); ++s) {
     const core::Stopwatch clock;
@@ -85,6 +74,9 @@ DatasetFusion fuseDataset(const core::Dataset& dataset, const DatasetFusionOptio
     }, static_cast<size_t>(options.frame_step), first, end);
     out.integrate_seconds.push_back(clock.seconds());
   }
+  if (!out.fuser->bounded() && !out.fuser->observedAnything())
+    throw std::invalid_argument("dataset '" + dataset.root + "': no frame of the fused sensors has valid depth in range, "
+                                "so the scene has no extent");
   return out;
 }
 

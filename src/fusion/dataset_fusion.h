@@ -41,27 +41,25 @@ std::pair<size_t, size_t> viewRange(const DatasetFusionOptions& options, const s
 using ProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
 
 struct SceneGrid {
-  core::Grid grid;
+  /// The grid fusion is cropped to; none: unbounded, the grid is the box of what the frames
+  /// observed (MultiSensorFuser::grid()).
+  std::optional<core::Grid> grid;
   /// Where it came from: "grid" (given), "given" (bounds), "ground truth", "dataset" (its
-  /// stored bounds) or "estimated" (from the frames).
+  /// stored bounds) or "observed" (unbounded).
   std::string source;
-  double seconds = 0;  ///< spent estimating bounds (0 otherwise)
 };
 
 /// The one rule that decides the grid of a scene, for every verb: options.grid if given; else
 /// the box options.bounds_m at options.voxel_size_m; else the ground truth's grid when the
 /// dataset has one at this voxel size (so that training targets and metrics align voxel for
-/// voxel); else the dataset's stored bounds; else bounds estimated from the frames of
-/// `streams` (estimateSceneBounds, trimmed quantiles, padded by two bands).
-SceneGrid chooseSceneGrid(const core::Dataset& dataset,
-                          const std::vector<const core::SensorStream*>& streams,
-                          const DatasetFusionOptions& options, const ProgressFn& progress = {});
+/// voxel); else the dataset's stored bounds; else none — fusion is unbounded and nothing the
+/// frames observe is cut off.
+SceneGrid chooseSceneGrid(const core::Dataset& dataset, const DatasetFusionOptions& options);
 
 struct DatasetFusion {
   std::unique_ptr<MultiSensorFuser> fuser;
   std::vector<std::string> sensor_names;
   std::string bounds_source;  ///< SceneGrid::source
-  double bounds_seconds = 0;
   std::vector<double> integrate_seconds;  ///< per sensor
 };
 

@@ -4,45 +4,51 @@
 #include "fusion/labelling.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <future>
 #include <stdexcept>
 
 namespace semfuse::fusion {
 
-uint64_t MultiSensorFuser::requiredBytes(const core::Grid& grid, int num_labels,
-                                         size_t num_sensors) {
-  // Per sensor: K data-term floats, the count, TSDF and weight.
-  return static_cast<uint64_t>(grid.numVoxels()) * num_sensors * (num_labels + 3) * 4;
+namespace {
+
+void checkNames(int num_labels, const std::vector<std::string>& names) {
+  if (num_labels < 2 || num_labels > 255)
+    throw std::invalid_argument("MultiSensorFuser: label count must be in [2, 255], got " + std::to_string(num_labels));
+  if (names.empty()) throw std::invalid_argument("MultiSensorFuser: no sensors");
 }
 
-MultiSensorFuser::MultiSensorFuser(const core::Grid& grid, int num_labels,
-                                   std::vector<std::string> sensor_names,
-                                   const IntegratorOptions& options)
-    : grid_(grid), num_labels_(num_labels), names_(std::move(sensor_names)),
-      integrator_(options), extractor_(options) {
-  grid_.validate("fusion grid");
-  if (num_labels_ < 2 || num_labels_ > 255)
-    throw std::invalid_argument("MultiSensorFuser: label count must be in [2, 255], got " +
-                                std::to_string(num_labels_));
-  if (names_.empty()) throw std::invalid_argument("MultiSensorFuser: no sensors");
-  core::checkAllocation(requiredBytes(grid_, num_labels_, names_.size()),
-                        "the fusion volumes (" + grid_.describe() + ", " +
-                            std::to_string(names_.size()) + " sensor(s), K = " +
-                            std::to_string(num_labels_) + ")");
-  const float band = static_cast<float>(integrator_.bandMetres(grid_.voxel_size_m));
-  for (size_t s = 0; s < names_.size(); ++s) {
-    semantic_.emplace_back(grid_, num_labels_);
-    tsdf_.emplace_back(grid_, band);
-  }
+}  // namespace
+
+MultiSensorFuser::MultiSensorFuser(const core::VoxelLattice& lattice, int num_labels,
+                                   std::vector<std::string> sensor_names, const IntegratorOptions& options)
+    : lattice_(lattice), num_labels_(num_labels), names_(std::move(sensor_names)), integrator_(options),
+      extractor_(options) {
+  if (!(lattice_.voxel_size_m > 0) || !std::isfinite(lattice_.voxel_size_m))
+    throw std::invalid_argument("MultiSensorFuser: the voxel size must be positive");
+  checkNames(num_labels_, names_);
+  const float band = static_cast<float>(integrator_.bandMetres(lattice_.voxel_size_m));
+  for (size_t s = 0; s < names_.size(); ++s)
+    blocks_.emplace_back(lattice_, num_labels_, band, integrator_.options().free_space_cost);
   frames_.assign(names_.size(), 0);
+  invalidateDense();
+}
+
+MultiSensorFuser::MultiSensorFuser(const core::Grid& grid, int num_labels, std::vector<std::string> sensor_names,
+                                   const IntegratorOptions& options)
+    : MultiSensorFuser(core::VoxelLattice{grid.origin_m, grid.voxel_size_m}, num_labels, std::move(sensor_names),
+                       options) {
+  grid.validate("fusion grid");
+  crop_grid_ = grid;
+  crop_ = VoxelBox{Eigen::Vector3i::Zero(), grid.dims};
 }
 
 void MultiSensorFuser::enableFeatures() {
-  if (featuresEnabled()) return;
-  core::checkAllocation(static_cast<uint64_t>(grid_.numVoxels()) * names_.size() *
-                            (core::kNumFeatures + 2) * 4,
-                        "the feature volumes (" + grid_.describe() + ")");
-  for (size_t s = 0; s < names_.size(); ++s) features_.emplace_back(grid_);
+  if (features_) return;
+  features_ = true;
+  for (auto& b : blocks_) b.enableFeatures();
+  invalidateDense();
 }
 
 IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const core::Frame& frame,
@@ -50,10 +56,15 @@ IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const core::Fr
                                              double stereo_baseline_m) {
   if (sensor_index >= names_.size())
     throw std::out_of_range("MultiSensorFuser::integrate: no sensor " + std::to_string(sensor_index));
+  core::BlockVolume& volume = blocks_[sensor_index];
+  const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
+  const FrameBlocks blocks = integrator_.allocate(frame, intrinsics, &volume, crop);
+  invalidateDense();
+  const IntegrationStats stats = integrator_.integrate(frame, intrinsics, &volume, blocks, crop);
+  if (features_) extractor_.extract(frame, intrinsics, stereo_baseline_m, &volume, blocks, crop);
+  volume.releaseUnused(blocks.first_new, blocks.new_surfaces);
   ++frames_[sensor_index];
-  if (featuresEnabled())
-    extractor_.extract(frame, intrinsics, stereo_baseline_m, &features_[sensor_index]);
-  return integrator_.integrate(frame, intrinsics, &semantic_[sensor_index], &tsdf_[sensor_index]);
+  return stats;
 }
 
 void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorStream& stream,
@@ -75,9 +86,88 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   }
 }
 
+bool MultiSensorFuser::observedAnything() const {
+  return std::any_of(blocks_.begin(), blocks_.end(), [](const core::BlockVolume& b) { return b.numBlocks() > 0; });
+}
+
+void MultiSensorFuser::invalidateDense() {
+  std::lock_guard<std::mutex> lock(dense_mutex_);
+  grid_.reset();
+  semantic_.assign(names_.size(), std::nullopt);
+  tsdf_.assign(names_.size(), std::nullopt);
+  feature_volumes_.assign(names_.size(), std::nullopt);
+}
+
+const core::Grid& MultiSensorFuser::gridLocked() const {
+  if (grid_) return *grid_;
+  if (crop_grid_) return *(grid_ = *crop_grid_);
+  Eigen::Vector3i lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max());
+  Eigen::Vector3i hi = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
+  bool any = false;
+  for (const auto& b : blocks_) {
+    Eigen::Vector3i blo, bhi;
+    if (!b.bounds(&blo, &bhi)) continue;
+    lo = lo.cwiseMin(blo);
+    hi = hi.cwiseMax(bhi);
+    any = true;
+  }
+  if (!any)
+    throw std::invalid_argument("the frames observed nothing (no valid depth in range), so the scene has no extent");
+  return *(grid_ = lattice_.box(lo, hi));
+}
+
+const core::Grid& MultiSensorFuser::grid() const {
+  std::lock_guard<std::mutex> lock(dense_mutex_);
+  return gridLocked();
+}
+
+uint64_t MultiSensorFuser::blockBytes() const {
+  uint64_t bytes = 0;
+  for (const auto& b : blocks_) bytes += b.bytes();
+  return bytes;
+}
+
+void MultiSensorFuser::checkDense(uint64_t bytes_per_voxel, const std::string& what) const {
+  const core::Grid& g = gridLocked();
+  core::checkAllocation(static_cast<uint64_t>(g.numVoxels()) * bytes_per_voxel,
+                        "the dense " + what + " of " + g.describe() +
+                            " (the fused blocks hold " + core::formatBytes(blockBytes()) +
+                            "; crop with --bounds or use larger voxels)");
+}
+
+const core::SemanticVolume& MultiSensorFuser::semantic(size_t s) const {
+  std::lock_guard<std::mutex> lock(dense_mutex_);
+  auto& v = semantic_.at(s);
+  if (!v) {
+    checkDense(uint64_t(num_labels_ + 1) * 4, "semantic volume of sensor '" + names_[s] + "'");
+    v = blocks_[s].semantic(gridLocked());
+  }
+  return *v;
+}
+
+const core::TsdfVolume& MultiSensorFuser::tsdf(size_t s) const {
+  std::lock_guard<std::mutex> lock(dense_mutex_);
+  auto& v = tsdf_.at(s);
+  if (!v) {
+    checkDense(8, "TSDF of sensor '" + names_[s] + "'");
+    v = blocks_[s].tsdf(gridLocked());
+  }
+  return *v;
+}
+
+const core::FeatureVolume& MultiSensorFuser::features(size_t s) const {
+  std::lock_guard<std::mutex> lock(dense_mutex_);
+  auto& v = feature_volumes_.at(s);
+  if (!v) {
+    checkDense(uint64_t(core::kNumFeatures + 2) * 4, "features of sensor '" + names_.at(s) + "'");
+    v = blocks_[s].features(gridLocked());
+  }
+  return *v;
+}
+
 std::vector<const core::SemanticVolume*> MultiSensorFuser::semanticPtrs() const {
   std::vector<const core::SemanticVolume*> ptrs;
-  for (const auto& s : semantic_) ptrs.push_back(&s);
+  for (size_t s = 0; s < names_.size(); ++s) ptrs.push_back(&semantic(s));
   return ptrs;
 }
 
@@ -88,12 +178,15 @@ std::vector<float> MultiSensorFuser::standardDataTerm() const {
 std::vector<uint8_t> MultiSensorFuser::observed() const { return observedMask(semanticPtrs()); }
 
 core::TsdfVolume MultiSensorFuser::fusedTsdf() const {
-  core::TsdfVolume out(grid_, tsdf_[0].truncation_m);
-  const int64_t n = grid_.numVoxels();
+  std::vector<const core::TsdfVolume*> volumes;
+  for (size_t s = 0; s < names_.size(); ++s) volumes.push_back(&tsdf(s));
+  core::TsdfVolume out(grid(), volumes[0]->truncation_m);
+  const int64_t n = out.grid.numVoxels();
 #pragma omp parallel for schedule(static)
   for (int64_t v = 0; v < n; ++v) {
     double sum = 0, wsum = 0;
-    for (const auto& t : tsdf_) {
+    for (const core::TsdfVolume* tp : volumes) {
+      const core::TsdfVolume& t = *tp;
       sum += static_cast<double>(t.tsdf[v]) * t.weight[v];
       wsum += t.weight[v];
     }
@@ -106,7 +199,7 @@ core::TsdfVolume MultiSensorFuser::fusedTsdf() const {
 }
 
 core::LabelVolume MultiSensorFuser::inputLabels() const {
-  return argminLabels(standardDataTerm(), num_labels_, grid_, observed());
+  return argminLabels(standardDataTerm(), num_labels_, grid(), observed());
 }
 
 }  // namespace semfuse::fusion

@@ -11,6 +11,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,21 +20,28 @@ namespace semfuse::fusion {
 
 /// Owns the per-sensor volumes (docs/method.md §3) and integrates their frames. Sensors are fused
 /// separately so that later stages can weigh them (learned confidences) or average them
-/// (the "standard" baseline, standardDataTerm()).
+/// (the "standard" baseline, standardDataTerm()). Storage is sparse (core::BlockVolume: 8³
+/// blocks allocated where frames put data); the dense volumes the networks, metrics and files
+/// take are cut from the blocks on grid().
 class MultiSensorFuser {
  public:
-  /// Allocates S × (K + 3) floats per voxel; throws std::invalid_argument (naming the grid and
-  /// the memory it needs) when that exceeds the available memory.
+  /// Unbounded: blocks are allocated wherever the frames reach, on `lattice`; grid() is the
+  /// box of the allocated blocks.
+  MultiSensorFuser(const core::VoxelLattice& lattice, int num_labels, std::vector<std::string> sensor_names,
+                   const IntegratorOptions& options = {});
+  /// Bounded: only the voxels of `grid` are fused (a crop; the lattice is the grid's), and
+  /// grid() is `grid`.
   MultiSensorFuser(const core::Grid& grid, int num_labels, std::vector<std::string> sensor_names,
                    const IntegratorOptions& options = {});
 
-  /// Also accumulate the 13 per-voxel sensor features (FeatureExtractor) from now on;
-  /// allocates 15 values per voxel and sensor (throws like the constructor when that does not fit).
+  /// Also accumulate the 15 per-voxel sensor features (FeatureExtractor) from now on, in every
+  /// allocated block (15 floats and a count per voxel and sensor).
   void enableFeatures();
-  bool featuresEnabled() const { return !features_.empty(); }
+  bool featuresEnabled() const { return features_; }
 
   /// Integrates one frame of sensor `sensor_index` (`stereo_baseline_m` > 0 for stereo frames,
-  /// used by the NCC features).
+  /// used by the NCC features). Throws std::invalid_argument when its new blocks do not fit in
+  /// the available memory.
   IntegrationStats integrate(size_t sensor_index, const core::Frame& frame,
                              const core::PinholeIntrinsics& intrinsics,
                              double stereo_baseline_m = 0);
@@ -45,12 +54,24 @@ class MultiSensorFuser {
 
   size_t numSensors() const { return names_.size(); }
   const std::string& sensorName(size_t s) const { return names_.at(s); }
-  const core::Grid& grid() const { return grid_; }
   int numLabels() const { return num_labels_; }
-  const core::SemanticVolume& semantic(size_t s) const { return semantic_.at(s); }
-  const core::TsdfVolume& tsdf(size_t s) const { return tsdf_.at(s); }
+  const core::VoxelLattice& lattice() const { return lattice_; }
+  bool bounded() const { return crop_grid_.has_value(); }
+  /// Whether any sensor observed any voxel (so that an unbounded grid() exists).
+  bool observedAnything() const;
+  /// The dense grid: the bounding grid when bounded, else the box of every sensor's allocated
+  /// blocks (throws std::invalid_argument when nothing was observed).
+  const core::Grid& grid() const;
+  const core::BlockVolume& blocks(size_t s) const { return blocks_.at(s); }
+  /// Bytes the blocks of all sensors hold.
+  uint64_t blockBytes() const;
+
+  /// Dense copies on grid(), made on first use after the last integration; throw
+  /// std::invalid_argument (naming the grid and the memory) when they do not fit in memory.
+  const core::SemanticVolume& semantic(size_t s) const;
+  const core::TsdfVolume& tsdf(size_t s) const;
   /// Requires featuresEnabled().
-  const core::FeatureVolume& features(size_t s) const { return features_.at(s); }
+  const core::FeatureVolume& features(size_t s) const;
   const SemanticTsdfIntegrator& integrator() const { return integrator_; }
   int64_t framesIntegrated(size_t s) const { return frames_.at(s); }
 
@@ -63,21 +84,30 @@ class MultiSensorFuser {
   /// Argmin labelling of standardDataTerm(), kUnknownLabel where unobserved ("input" row).
   core::LabelVolume inputLabels() const;
 
-  /// Bytes the per-sensor volumes of this configuration need.
-  static uint64_t requiredBytes(const core::Grid& grid, int num_labels, size_t num_sensors);
-
  private:
   std::vector<const core::SemanticVolume*> semanticPtrs() const;
+  /// Forgets the dense copies (after an integration).
+  void invalidateDense();
+  const core::Grid& gridLocked() const;
+  void checkDense(uint64_t bytes_per_voxel, const std::string& what) const;
 
-  core::Grid grid_;
+  core::VoxelLattice lattice_;
+  std::optional<core::Grid> crop_grid_;
+  std::optional<VoxelBox> crop_;
   int num_labels_;
   std::vector<std::string> names_;
   SemanticTsdfIntegrator integrator_;
-  std::vector<core::SemanticVolume> semantic_;
-  std::vector<core::TsdfVolume> tsdf_;
-  std::vector<core::FeatureVolume> features_;
   FeatureExtractor extractor_;
+  std::vector<core::BlockVolume> blocks_;
+  bool features_ = false;
   std::vector<int64_t> frames_;
+
+  // The dense copies, made on first use; the mutex makes first uses from several threads safe.
+  mutable std::mutex dense_mutex_;
+  mutable std::optional<core::Grid> grid_;
+  mutable std::vector<std::optional<core::SemanticVolume>> semantic_;
+  mutable std::vector<std::optional<core::TsdfVolume>> tsdf_;
+  mutable std::vector<std::optional<core::FeatureVolume>> feature_volumes_;
 };
 
 }  // namespace semfuse::fusion

@@ -48,6 +48,8 @@ nlohmann::json sensorsJson(const core::Dataset& dataset, const fusion::DatasetFu
                        {"intrinsics", {info.intrinsics.fx, info.intrinsics.fy, info.intrinsics.cx, info.intrinsics.cy}},
                        {"frame_rate_hz", info.frame_rate_hz},
                        {"observed_voxels", seen},
+                       {"blocks", fuser.blocks(s).numBlocks()},
+                       {"surface_blocks", fuser.blocks(s).numSurfaceBlocks()},
                        {"integrate_seconds", run.integrate_seconds[s]}});
   }
   return sensors;
@@ -101,9 +103,9 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   summary["threads"] = omp_get_max_threads();
   double integrate_s = 0;
   for (double x : run.integrate_seconds) integrate_s += x;
-  summary["timings_s"] = {{"bounds", run.bounds_seconds}, {"integrate", integrate_s},
-                          {"combine", combine_s},         {"mesh", mesh_s},
-                          {"write_volumes", write_s},     {"total", total.seconds()}};
+  summary["block_bytes"] = fuser.blockBytes();
+  summary["timings_s"] = {{"integrate", integrate_s}, {"combine", combine_s}, {"mesh", mesh_s},
+                          {"write_volumes", write_s}, {"total", total.seconds()}};
   io::writeSummary(dir, summary);
   writeReport(dir);
   return {fuser.grid(), meshes.size()};

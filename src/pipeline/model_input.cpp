@@ -39,13 +39,33 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
   options.features = settings.features;
   options.frame_step = settings.frame_step;
   options.split_views = settings.split_views;
-  options.grid = fusion::chooseSceneGrid(dataset, with_frames, options, progress).grid;
+  options.grid = fusion::chooseSceneGrid(dataset, options).grid;
 
   core::SceneVolumes scene;
-  scene.grid = *options.grid;
   scene.labels = dataset.labels;
-  if (dataset.ground_truth && dataset.ground_truth->grid == scene.grid) scene.ground_truth = dataset.ground_truth;
   const int K = scene.labels.numLabels();
+  if (!options.grid) {
+    // Unbounded: the grid is what the sensors observe together, known only once they are all
+    // fused (so no cache, which is keyed by the grid).
+    for (const auto* s : with_frames) options.sensors.push_back(s->info().name);
+    const fusion::DatasetFusion fused = fusion::fuseDataset(dataset, options, progress);
+    const core::SceneVolumes all = fusion::sceneVolumes(*fused.fuser, scene.labels);
+    scene.grid = all.grid;
+    for (const auto& name : sensors) {
+      const int i = all.findSensor(name);
+      if (i >= 0) {
+        scene.sensors.push_back(all.sensors[static_cast<size_t>(i)]);
+      } else {
+        std::fprintf(stderr, "warning: sensor '%s' of %s has no frames; its data term is empty\n", name.c_str(),
+                     dataset.root.c_str());
+        scene.sensors.push_back(core::SensorVolumes::unobserved(name, scene.grid, K, settings.features));
+      }
+    }
+    scene.validate();
+    return scene;
+  }
+  scene.grid = *options.grid;
+  if (dataset.ground_truth && dataset.ground_truth->grid == scene.grid) scene.ground_truth = dataset.ground_truth;
 
   // Slots in the caller's order: cached or frameless sensors now, the others after fusing.
   std::vector<std::optional<core::SensorVolumes>> slots(sensors.size());

@@ -29,7 +29,8 @@ struct ModelInputSettings {
 io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::string& sensor);
 
 /// Fuses `sensors` of `dataset` on the grid fusion::chooseSceneGrid picks (the ground truth's
-/// when it has one at this voxel size; the ground truth is then attached). A named sensor
+/// when it has one at this voxel size; the ground truth is then attached), or unbounded on the
+/// box of what they observe together (then without the cache). A named sensor
 /// without frames gets all-zero volumes (unobserved everywhere) and a warning on stderr; an
 /// unknown name throws std::invalid_argument listing the available ones, and so do sensors of
 /// which none has frames. With `cache_dir` non-empty, each sensor's volumes are read from /

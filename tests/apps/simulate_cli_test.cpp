@@ -1,6 +1,7 @@
 // End-to-end tests of `semfuse simulate` with `fuse` and `eval`: conventions of simulator,
 // fusion and metrics agree; datasets are reproducible; bad arguments fail cleanly.
 #include "common/test_data.h"
+#include "core/feature_volume.h"
 #include "io/dataset_reader.h"
 #include "io/npz.h"
 
@@ -117,7 +118,8 @@ TEST(FuseCli, StereoFeaturesMatchBetterOnTheSurfaceThanInFreeSpace) {
   const auto npz = io::readNpz((tmp / "f" / "volumes.npz").string());
   const io::NpyArray& a = npz.at("sensor_stereo-sgbm_features");
   ASSERT_EQ(a.shape.size(), 4u);
-  ASSERT_EQ(a.shape[3], 13);
+  constexpr int F = core::kNumFeatures;
+  ASSERT_EQ(a.shape[3], F);
   const auto f = a.as<float>();
   const auto tsdf = npz.at("sensor_stereo-sgbm_tsdf").as<float>();
   const auto weight = npz.at("sensor_stereo-sgbm_weight").as<float>();
@@ -126,10 +128,10 @@ TEST(FuseCli, StereoFeaturesMatchBetterOnTheSurfaceThanInFreeSpace) {
   int64_t near_n = 0, free_n = 0;
   for (size_t v = 0; v < count.size(); ++v) {
     if (count[v] == 0) {
-      for (int k = 0; k < 13; ++k) ASSERT_EQ(f[v * 13 + k], 0.f);
+      for (int k = 0; k < F; ++k) ASSERT_EQ(f[v * F + k], 0.f);
       continue;
     }
-    const float ncc = f[v * 13 + 11];
+    const float ncc = f[v * F + core::kNccFeatures.first];
     ASSERT_GE(ncc, -1.f);
     ASSERT_LE(ncc, 1.f);
     if (weight[v] > 0 && std::abs(tsdf[v]) < 0.02f) {

@@ -3,86 +3,92 @@
 #include "fusion/dataset_fusion.h"
 
 #include "common/wall_dataset.h"
-#include "fusion/scene_bounds.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace semfuse::fusion {
 namespace {
 
-TEST(SceneBounds, HoldTheBackProjectedDepthAndTheCamerasExactly) {
-  const core::Dataset ds = test::wallDataset(2);
-  BoundsOptions o;
-  o.outlier_fraction = 0;
-  o.margin_m = 0.1;
-  const auto [lo, hi] = estimateSceneBounds({&ds.sensors[0]}, o);
-  // Every 4th pixel of 80 × 60 on the wall z = 2 (fx = fy = 40 / tan 30°, cx = 39.5, cy = 29.5),
-  // plus the camera at the origin.
-  const double f = 40.0 / std::tan(M_PI / 6);
-  EXPECT_NEAR(lo.x(), (0 - 39.5) / f * 2 - 0.1, 1e-5);
-  EXPECT_NEAR(hi.x(), (76 - 39.5) / f * 2 + 0.1, 1e-5);
-  EXPECT_NEAR(lo.y(), (0 - 29.5) / f * 2 - 0.1, 1e-5);
-  EXPECT_NEAR(hi.y(), (56 - 29.5) / f * 2 + 0.1, 1e-5);
-  EXPECT_NEAR(lo.z(), -0.1, 1e-6);
-  EXPECT_NEAR(hi.z(), 2.1, 1e-6);
-}
-
-TEST(SceneBounds, TrimAStrayOutlierAndRejectFramesWithoutDepth) {
+TEST(FuseDataset, UnboundedFusionHoldsEveryObservedPointAndCutsNothingOff) {
   core::Dataset ds;
   ds.labels.classes = {"wall"};
-  // 5 frames × 301 points: the 0.1 % quantiles drop the one far pixel (50 m away).
-  test::addWallSensor(ds, "cam", 5, 2.0, nullptr, 50.f);
-  BoundsOptions o;
-  o.margin_m = 0;
-  const auto [lo, hi] = estimateSceneBounds({&ds.sensors[0]}, o);
-  EXPECT_NEAR(hi.z(), 2.0, 1e-6);
-  EXPECT_GT(lo.x(), -1.2);
-  o.outlier_fraction = 0;
-  EXPECT_NEAR(estimateSceneBounds({&ds.sensors[0]}, o).second.z(), 50.0, 1e-4);  // untrimmed
-
-  core::Dataset empty;
-  test::addWallSensor(empty, "cam", 2, /*wall_z_m=*/-1.0);  // the wall is behind the camera
-  EXPECT_THROW(estimateSceneBounds({&empty.sensors[0]}, o), std::invalid_argument);
-}
-
-TEST(ChooseSceneGrid, GivenGridThenBoundsThenGroundTruthThenDatasetBoundsThenEstimate) {
-  core::Dataset ds = test::wallDataset(1);
-  const std::vector<const core::SensorStream*> streams = {&ds.sensors[0]};
+  // 5 frames of the wall z = 2 m, the corner pixel of the first 8 m away.
+  test::addWallSensor(ds, "cam", 5, 2.0, nullptr, 8.f);
   DatasetFusionOptions o;
   o.voxel_size_m = 0.1;
-  // Nothing stored with the dataset: estimated from the frames, padded by two bands.
-  SceneGrid g = chooseSceneGrid(ds, streams, o);
-  EXPECT_EQ(g.source, "estimated");
-  EXPECT_NEAR(g.grid.maxCorner().z(), 2.0 + 2 * o.integrator.band_voxels * 0.1, 0.1 + 1e-9);
+  const DatasetFusion run = fuseDataset(ds, o);
+  EXPECT_EQ(run.bounds_source, "observed");
+  EXPECT_FALSE(run.fuser->bounded());
+  const core::Grid& g = run.fuser->grid();
+  // The wall's corners (80 × 60 pixels, fx = fy = 40 / tan 30°, cx = 39.5, cy = 29.5), the band
+  // behind it, and the stray pixel 8 m away with its band: all inside, on whole blocks.
+  const core::PinholeIntrinsics K = test::tinyCamera();
+  const Eigen::Vector3d stray = K.unproject(0, 0, 8.0);
+  EXPECT_LE(g.minCorner().x(), stray.x());
+  EXPECT_LE(g.minCorner().y(), stray.y());
+  EXPECT_GE(g.maxCorner().x(), K.unproject(79, 59, 2.0).x());
+  EXPECT_GE(g.maxCorner().y(), K.unproject(79, 59, 2.0).y());
+  EXPECT_GE(g.maxCorner().z(), 8.0 + 0.2);
+  EXPECT_EQ(g.dims.x() % 8, 0);
+  EXPECT_EQ(g.dims.z() % 8, 0);
+  // The stray pixel's surface voxel was observed.
+  const core::SemanticVolume& sem = run.fuser->semantic(0);
+  const Eigen::Vector3i sv = g.worldToVoxel(stray).array().round().cast<int>();
+  ASSERT_TRUE(g.contains(sv.x(), sv.y(), sv.z()));
+  EXPECT_EQ(sem.count[g.index(sv.x(), sv.y(), sv.z())], 1u);
+  // Memory follows what was observed: the blocks hold far fewer voxels than the box.
+  uint64_t block_voxels = run.fuser->blocks(0).numBlocks() * core::kBlockVoxels;
+  EXPECT_LT(block_voxels, static_cast<uint64_t>(g.numVoxels()) / 4);
+
+  core::Dataset empty;
+  empty.labels.classes = {"wall"};
+  test::addWallSensor(empty, "cam", 2, /*wall_z_m=*/-1.0);  // the wall is behind the camera
+  try {
+    fuseDataset(empty, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no frame"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ChooseSceneGrid, GivenGridThenBoundsThenGroundTruthThenDatasetBoundsThenUnbounded) {
+  core::Dataset ds = test::wallDataset(1);
+  DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  // Nothing stored with the dataset: unbounded.
+  SceneGrid g = chooseSceneGrid(ds, o);
+  EXPECT_EQ(g.source, "observed");
+  EXPECT_FALSE(g.grid.has_value());
 
   ds.bounds_m = std::make_pair(Eigen::Vector3d(-1, -1, 0), Eigen::Vector3d(1, 1, 3));
-  g = chooseSceneGrid(ds, streams, o);
+  g = chooseSceneGrid(ds, o);
   EXPECT_EQ(g.source, "dataset");
-  EXPECT_TRUE(g.grid == core::Grid::fromBounds({-1, -1, 0}, {1, 1, 3}, 0.1));
+  EXPECT_TRUE(*g.grid == core::Grid::fromBounds({-1, -1, 0}, {1, 1, 3}, 0.1));
 
   // A ground truth at this voxel size wins over the stored bounds (training targets align)...
   ds.ground_truth = core::LabelVolume(core::Grid::fromBounds({-2, -2, 0}, {2, 2, 3}, 0.1));
-  g = chooseSceneGrid(ds, streams, o);
+  g = chooseSceneGrid(ds, o);
   EXPECT_EQ(g.source, "ground truth");
-  EXPECT_TRUE(g.grid == ds.ground_truth->grid);
+  EXPECT_TRUE(*g.grid == ds.ground_truth->grid);
   // ... but not at another voxel size.
   o.voxel_size_m = 0.05;
-  EXPECT_EQ(chooseSceneGrid(ds, streams, o).source, "dataset");
+  EXPECT_EQ(chooseSceneGrid(ds, o).source, "dataset");
 
   o.bounds_m = std::make_pair(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.5, 0.5, 0.5));
-  g = chooseSceneGrid(ds, streams, o);
+  g = chooseSceneGrid(ds, o);
   EXPECT_EQ(g.source, "given");
-  EXPECT_TRUE(g.grid == core::Grid::fromBounds({0, 0, 0}, {0.5, 0.5, 0.5}, 0.05));
+  EXPECT_TRUE(*g.grid == core::Grid::fromBounds({0, 0, 0}, {0.5, 0.5, 0.5}, 0.05));
 
   core::Grid exact;
   exact.dims = {3, 4, 5};
   exact.voxel_size_m = 0.2;
   o.grid = exact;
-  g = chooseSceneGrid(ds, streams, o);
+  g = chooseSceneGrid(ds, o);
   EXPECT_EQ(g.source, "grid");
-  EXPECT_TRUE(g.grid == exact);
+  EXPECT_TRUE(*g.grid == exact);
 }
 
 TEST(FuseDataset, NamesUnknownSensorsAndSensorsWithoutFrames) {
@@ -115,7 +121,7 @@ TEST(FuseDataset, SceneVolumesAreTheFusersMeanDataTermsCountsAndFeatures) {
   o.features = true;
   const DatasetFusion run = fuseDataset(ds, o);
   ASSERT_EQ(run.sensor_names, std::vector<std::string>{"cam"});
-  EXPECT_EQ(run.bounds_source, "estimated");
+  EXPECT_EQ(run.bounds_source, "observed");
   EXPECT_EQ(run.fuser->framesIntegrated(0), 3);
   const core::SceneVolumes v = sceneVolumes(*run.fuser, ds.labels);
   EXPECT_TRUE(v.grid == run.fuser->grid());
@@ -180,13 +186,6 @@ TEST(FuseDataset, FrameStepFusesEveryKthFrame) {
   for (uint32_t c : run.fuser->semantic(0).count) ASSERT_TRUE(c == 0 || c == 3);
   o.frame_step = 0;
   EXPECT_THROW(fuseDataset(ds, o), std::invalid_argument);
-  // Bounds from the same frames: frame 0's stray pixel is seen with step 1 and 4 alike.
-  BoundsOptions b;
-  b.outlier_fraction = 0;
-  b.frame_step = 4;
-  core::Dataset stray;
-  test::addWallSensor(stray, "cam", 10, 2.0, nullptr, 50.f);
-  EXPECT_NEAR(estimateSceneBounds({&stray.sensors[0]}, b).second.z(), 50.0 + 0.1, 1e-4);
 }
 
 }  // namespace

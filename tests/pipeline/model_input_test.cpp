@@ -4,6 +4,7 @@
 
 #include "common/test_data.h"
 #include "common/wall_dataset.h"
+#include "core/feature_volume.h"
 
 #include <gtest/gtest.h>
 
@@ -22,7 +23,7 @@ TEST(FuseModelInput, EqualsFusingEachSensorAloneOnTheSharedGrid) {
   EXPECT_EQ(scene.sensors[0].name, "far");  // the caller's order
   EXPECT_EQ(scene.sensors[1].name, "cam");
   EXPECT_FALSE(scene.ground_truth.has_value());
-  for (const auto& v : scene.sensors) EXPECT_EQ(v.features.size(), size_t(scene.grid.numVoxels()) * 13);
+  for (const auto& v : scene.sensors) EXPECT_EQ(v.features.size(), size_t(scene.grid.numVoxels()) * core::kNumFeatures);
 
   fusion::DatasetFusionOptions o;
   o.grid = scene.grid;
@@ -43,7 +44,7 @@ TEST(FuseModelInput, GroundTruthGridIsUsedAndAttached) {
   EXPECT_TRUE(scene.grid == ds.ground_truth->grid);
   ASSERT_TRUE(scene.ground_truth.has_value());
   EXPECT_TRUE(scene.sensors[0].features.empty());
-  s.voxel_size_m = 0.2;  // another voxel size: estimated bounds, no ground truth
+  s.voxel_size_m = 0.2;  // another voxel size: unbounded, no ground truth
   EXPECT_FALSE(fuseModelInput(ds, {"cam"}, s).ground_truth.has_value());
 }
 
@@ -87,7 +88,7 @@ TEST(FuseModelInput, FramelessSensorsAreUnobservedButNotAlone) {
   const core::SceneVolumes scene = fuseModelInput(ds, {"cam", "idle"}, s);
   const auto& idle = scene.sensors[1];
   EXPECT_TRUE(std::all_of(idle.count.begin(), idle.count.end(), [](float c) { return c == 0; }));
-  EXPECT_EQ(idle.features.size(), size_t(scene.grid.numVoxels()) * 13);
+  EXPECT_EQ(idle.features.size(), size_t(scene.grid.numVoxels()) * core::kNumFeatures);
   EXPECT_THROW(fuseModelInput(ds, {"idle"}, s), std::invalid_argument);
   EXPECT_THROW(fuseModelInput(ds, {"lidar"}, s), std::invalid_argument);
 }
