@@ -1,5 +1,7 @@
 #include "fusion/labelling.h"
 
+#include "core/error.h"
+
 #include <stdexcept>
 
 namespace semfuse::fusion {
@@ -63,6 +65,25 @@ core::LabelVolume argminLabels(const std::vector<float>& data_term, int num_labe
     // In front of a surface (0 < sd ≤ δ) the observed class gets a positive cost and every
     // other label zero: no label has evidence for it, and the voxel is free space.
     out.labels[v] = static_cast<uint8_t>(f[best] < 0 ? best : num_labels - 1);
+  }
+  return out;
+}
+
+core::TsdfVolume weightedTsdf(const std::vector<const core::TsdfVolume*>& sensors) {
+  SEMFUSE_CHECK(!sensors.empty(), "weightedTsdf: no sensors");
+  core::TsdfVolume out(sensors[0]->grid, sensors[0]->truncation_m);
+  const int64_t n = out.grid.numVoxels();
+#pragma omp parallel for schedule(static)
+  for (int64_t v = 0; v < n; ++v) {
+    double sum = 0, wsum = 0;
+    for (const core::TsdfVolume* t : sensors) {
+      sum += static_cast<double>(t->tsdf[v]) * t->weight[v];
+      wsum += t->weight[v];
+    }
+    if (wsum > 0) {
+      out.tsdf[v] = static_cast<float>(sum / wsum);
+      out.weight[v] = static_cast<float>(wsum);
+    }
   }
   return out;
 }

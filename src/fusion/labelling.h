@@ -3,6 +3,7 @@
 
 #include "core/label_volume.h"
 #include "core/semantic_volume.h"
+#include "core/tsdf_volume.h"
 
 #include <vector>
 
@@ -12,6 +13,9 @@ namespace semfuse::fusion {
 /// f_s / max(n_s, 1) of the sensors that observed it (n_s > 0); 0 where none did. Sensors must
 /// share grid and K. Returns numVoxels × K values.
 std::vector<float> uniformDataTerm(const std::vector<const core::SemanticVolume*>& sensors);
+
+/// Per voxel, the weight-averaged TSDF of the sensors (weights summed); sensors share the grid.
+core::TsdfVolume weightedTsdf(const std::vector<const core::TsdfVolume*>& sensors);
 
 /// Voxels observed by at least one sensor (1) or none (0).
 std::vector<uint8_t> observedMask(const std::vector<const core::SemanticVolume*>& sensors);

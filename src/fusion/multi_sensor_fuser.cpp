@@ -4,6 +4,8 @@
 #include "fusion/labelling.h"
 
 #include <algorithm>
+#include <tuple>
+#include <unordered_set>
 #include <cmath>
 #include <limits>
 #include <future>
@@ -180,22 +182,42 @@ std::vector<uint8_t> MultiSensorFuser::observed() const { return observedMask(se
 core::TsdfVolume MultiSensorFuser::fusedTsdf() const {
   std::vector<const core::TsdfVolume*> volumes;
   for (size_t s = 0; s < names_.size(); ++s) volumes.push_back(&tsdf(s));
-  core::TsdfVolume out(grid(), volumes[0]->truncation_m);
-  const int64_t n = out.grid.numVoxels();
-#pragma omp parallel for schedule(static)
-  for (int64_t v = 0; v < n; ++v) {
-    double sum = 0, wsum = 0;
-    for (const core::TsdfVolume* tp : volumes) {
-      const core::TsdfVolume& t = *tp;
-      sum += static_cast<double>(t.tsdf[v]) * t.weight[v];
-      wsum += t.weight[v];
-    }
-    if (wsum > 0) {
-      out.tsdf[v] = static_cast<float>(sum / wsum);
-      out.weight[v] = static_cast<float>(wsum);
-    }
+  return weightedTsdf(volumes);
+}
+
+std::pair<core::TsdfVolume, std::vector<float>> MultiSensorFuser::fusedBox(const core::Grid& box) const {
+  std::vector<core::TsdfVolume> tsdfs;
+  std::vector<core::SemanticVolume> semantics;
+  for (const auto& b : blocks_) {
+    tsdfs.push_back(b.tsdf(box));
+    semantics.push_back(b.semantic(box));
   }
-  return out;
+  std::vector<const core::TsdfVolume*> t;
+  std::vector<const core::SemanticVolume*> s;
+  for (size_t i = 0; i < blocks_.size(); ++i) {
+    t.push_back(&tsdfs[i]);
+    s.push_back(&semantics[i]);
+  }
+  return {weightedTsdf(t), uniformDataTerm(s)};
+}
+
+std::vector<Eigen::Vector3i> MultiSensorFuser::surfaceChunks(int chunk_blocks) const {
+  std::vector<Eigen::Vector3i> chunks;
+  std::unordered_set<uint64_t> seen;
+  const auto div = [chunk_blocks](int a) { return a >= 0 ? a / chunk_blocks : -((-a + chunk_blocks - 1) / chunk_blocks); };
+  for (const auto& b : blocks_)
+    for (size_t slot = 0; slot < b.numBlocks(); ++slot) {
+      if (!b.block(static_cast<int32_t>(slot)).surface) continue;
+      const Eigen::Vector3i bc = b.index().coords(static_cast<int32_t>(slot));
+      const Eigen::Vector3i cc(div(bc.x()), div(bc.y()), div(bc.z()));
+      const auto bits = [](int a) { return uint64_t(uint32_t(a)) & 0x1fffff; };
+      if (seen.insert(bits(cc.x()) | (bits(cc.y()) << 21) | (bits(cc.z()) << 42)).second)
+        chunks.push_back(cc * chunk_blocks * core::kBlockSide);
+    }
+  std::sort(chunks.begin(), chunks.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return std::make_tuple(a.z(), a.y(), a.x()) < std::make_tuple(b.z(), b.y(), b.x());
+  });
+  return chunks;
 }
 
 core::LabelVolume MultiSensorFuser::inputLabels() const {

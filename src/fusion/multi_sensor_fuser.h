@@ -14,6 +14,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace semfuse::fusion {
@@ -81,6 +82,11 @@ class MultiSensorFuser {
   std::vector<uint8_t> observed() const;
   /// Weight-averaged TSDF over all sensors.
   core::TsdfVolume fusedTsdf() const;
+  /// fusedTsdf() and standardDataTerm() of any lattice box, cut from the blocks (uncached).
+  std::pair<core::TsdfVolume, std::vector<float>> fusedBox(const core::Grid& box) const;
+  /// Lower corners (lattice voxels) of the boxes of `chunk_blocks`³ blocks that hold a surface
+  /// tier in some sensor, ordered z, y, x: where the fused TSDF has a zero level to mesh.
+  std::vector<Eigen::Vector3i> surfaceChunks(int chunk_blocks) const;
   /// Argmin labelling of standardDataTerm(), kUnknownLabel where unobserved ("input" row).
   core::LabelVolume inputLabels() const;
 

@@ -65,12 +65,13 @@ std::vector<ClassSurface> probabilityClassSurfaces(const std::vector<float>& pro
 
 core::TriangleMesh classColouredTsdfSurface(const core::TsdfVolume& tsdf,
                                             const std::vector<float>& data_term,
-                                            const core::LabelSet& label_set) {
+                                            const core::LabelSet& label_set,
+                                            std::vector<int64_t>* edge_ids) {
   const core::Grid& g = tsdf.grid;
   const int K = label_set.numLabels();
   std::vector<uint8_t> valid(tsdf.weight.size());
   for (size_t v = 0; v < valid.size(); ++v) valid[v] = tsdf.weight[v] > 0;
-  core::TriangleMesh surface = marchingCubes(tsdf.tsdf, g, 0.f, &valid);
+  core::TriangleMesh surface = marchingCubes(tsdf.tsdf, g, 0.f, &valid, edge_ids);
   surface.vertex_colors.resize(surface.vertices.size());
   for (size_t i = 0; i < surface.vertices.size(); ++i) {
     const Eigen::Vector3d c = g.worldToVoxel(surface.vertices[i].cast<double>());

@@ -31,8 +31,10 @@ std::vector<ClassSurface> probabilityClassSurfaces(const std::vector<float>& pro
 
 /// The zero level of `tsdf` over its observed voxels (weight > 0), each vertex coloured by the
 /// class with the lowest cost in `data_term` (numVoxels × K) at its nearest voxel.
+/// `edge_ids` as in marchingCubes.
 core::TriangleMesh classColouredTsdfSurface(const core::TsdfVolume& tsdf,
                                             const std::vector<float>& data_term,
-                                            const core::LabelSet& label_set);
+                                            const core::LabelSet& label_set,
+                                            std::vector<int64_t>* edge_ids = nullptr);
 
 }  // namespace semfuse::mesh

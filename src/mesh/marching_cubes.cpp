@@ -150,7 +150,7 @@ void mergeUnique(const int64_t* a, size_t na, const int64_t* b, size_t nb, Visit
 }  // namespace
 
 core::TriangleMesh marchingCubes(const std::vector<float>& field, const core::Grid& grid, float iso,
-                                 const std::vector<uint8_t>* valid) {
+                                 const std::vector<uint8_t>* valid, std::vector<int64_t>* edge_ids) {
   grid.validate("marchingCubes");
   if (int64_t(field.size()) != grid.numVoxels()) {
     throw std::invalid_argument("marchingCubes: field has " + std::to_string(field.size()) +
@@ -165,6 +165,7 @@ core::TriangleMesh marchingCubes(const std::vector<float>& field, const core::Gr
   if (!std::isfinite(iso)) throw std::invalid_argument("marchingCubes: iso value is not finite");
 
   core::TriangleMesh mesh;
+  if (edge_ids) edge_ids->clear();
   const Eigen::Vector3i dims = grid.dims;
   if (dims.minCoeff() < 2) return mesh;  // no cube has all 8 corners in the grid
   const int nx = dims.x(), ny = dims.y(), nz = dims.z();
@@ -229,6 +230,7 @@ core::TriangleMesh marchingCubes(const std::vector<float>& field, const core::Gr
     throw std::invalid_argument("marchingCubes: mesh has more than 2^31 vertices");
   }
   mesh.vertices.resize(size_t(num_vertices));
+  if (edge_ids) edge_ids->resize(size_t(num_vertices));
 
   const double h = grid.voxel_size_m;
 #pragma omp parallel for schedule(dynamic, 4) if (parallel)
@@ -250,6 +252,7 @@ core::TriangleMesh marchingCubes(const std::vector<float>& field, const core::Gr
       Eigen::Vector3d ijk(double(voxel % nx), double((voxel / nx) % ny), double(voxel / plane));
       ijk[axis] += t;
       mesh.vertices[size_t(out)] = (grid.origin_m + h * ijk).cast<float>();
+      if (edge_ids) (*edge_ids)[size_t(out)] = edge;
       ++out;
     });
   }

@@ -16,8 +16,11 @@ namespace semfuse::mesh {
 /// between cubes (an indexed mesh) and are in world coordinates. When `valid` is given, cubes
 /// with any corner where valid == 0 are skipped (unobserved TSDF voxels). Ambiguous faces are
 /// resolved the same way from both sides, so a closed level set gives a closed mesh.
+/// `edge_ids`, when given, receives each vertex's grid edge: voxel index · 3 + axis of the edge
+/// from that voxel towards +axis (how meshes of neighbouring boxes are welded).
 core::TriangleMesh marchingCubes(const std::vector<float>& field, const core::Grid& grid,
-                                 float iso, const std::vector<uint8_t>* valid = nullptr);
+                                 float iso, const std::vector<uint8_t>* valid = nullptr,
+                                 std::vector<int64_t>* edge_ids = nullptr);
 
 /// Watertight surface enclosing the voxels labelled `label`: marching cubes at 0.5 on the
 /// label's indicator, padded by one voxel so the surface closes at the grid boundary.

@@ -4,6 +4,7 @@
 #include "io/result_summary.h"
 #include "io/result_volumes.h"
 #include "mesh/class_surfaces.h"
+#include "pipeline/fused_surface.h"
 #include "pipeline/report.h"
 #include "pipeline/result_files.h"
 
@@ -72,8 +73,7 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
 
   const core::Stopwatch meshing;
   nlohmann::json meshes = nlohmann::json::array();
-  meshes.push_back(writeMeshFile(dir, "mesh_tsdf.ply", "tsdf",
-                                 mesh::classColouredTsdfSurface(fused_tsdf, data_term, dataset.labels)));
+  meshes.push_back(writeMeshFile(dir, "mesh_tsdf.ply", "tsdf", fusedTsdfSurface(fuser, dataset.labels)));
   for (auto& m : writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels))
     meshes.push_back(m);
   const double mesh_s = meshing.seconds();

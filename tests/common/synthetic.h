@@ -6,6 +6,9 @@
 
 #include <Eigen/Geometry>
 
+#include <cmath>
+#include <vector>
+
 namespace semfuse::test {
 
 /// A small 80×60 camera with a 60° horizontal field of view (fx = fy ≈ 69.3 px).
@@ -80,6 +83,21 @@ inline core::DepthImage boxDepth(const core::PinholeIntrinsics& K,
       if (hit && t0 > 0) depth(u, v) = static_cast<float>(t0);
     }
   return depth;
+}
+
+/// Several views of the box [−0.2, 0.2] × [−0.15, 0.15] × [0, 0.3] from `n` cameras around it
+/// (radius 1.2 m, 0.5 m up, looking at (0, 0, 0.1)); frame i labelled i % 2 everywhere.
+inline std::vector<core::Frame> boxViews(const core::PinholeIntrinsics& K, int n) {
+  std::vector<core::Frame> frames;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    core::Frame f;
+    f.T_world_camera = lookAt({1.2 * std::cos(a), 1.2 * std::sin(a), 0.5}, {0, 0, 0.1});
+    f.depth_m = boxDepth(K, f.T_world_camera, {-0.2, -0.15, 0}, {0.2, 0.15, 0.3});
+    f.labels = core::LabelImage(K.width, K.height, 1, static_cast<uint16_t>(i % 2));
+    frames.push_back(std::move(f));
+  }
+  return frames;
 }
 
 }  // namespace semfuse::test

@@ -21,21 +21,14 @@ constexpr int kLabels = 3;
 
 // Views of a box from cameras around it, with one-hot labels and a few isolated outliers.
 std::vector<core::Frame> boxViews(const core::PinholeIntrinsics& K, int n) {
-  std::vector<core::Frame> frames;
+  std::vector<core::Frame> frames = test::boxViews(K, n);
   std::mt19937 rng(7);
-  for (int i = 0; i < n; ++i) {
-    const double a = 2 * M_PI * i / n;
-    core::Frame f;
-    f.T_world_camera = test::lookAt({1.2 * std::cos(a), 1.2 * std::sin(a), 0.5}, {0, 0, 0.1});
-    f.depth_m = test::boxDepth(K, f.T_world_camera, {-0.2, -0.15, 0}, {0.2, 0.15, 0.3});
+  for (core::Frame& f : frames)
     for (int k = 0; k < 20; ++k) {
       const int u = std::uniform_int_distribution<int>(0, K.width - 1)(rng);
       const int v = std::uniform_int_distribution<int>(0, K.height - 1)(rng);
       if (f.depth_m(u, v) > 0) f.depth_m(u, v) *= 0.7f;
     }
-    f.labels = core::LabelImage(K.width, K.height, 1, static_cast<uint16_t>(i % 2));
-    frames.push_back(std::move(f));
-  }
   return frames;
 }
 

@@ -137,19 +137,7 @@ TEST(SemanticTsdfIntegrator, RejectsMismatchedDepthSizeAndLabels) {
                std::invalid_argument);
 }
 
-// Several views of a box on a floor, from cameras around it.
-std::vector<core::Frame> boxViews(const core::PinholeIntrinsics& K, int n) {
-  std::vector<core::Frame> frames;
-  for (int i = 0; i < n; ++i) {
-    const double a = 2 * M_PI * i / n;
-    core::Frame f;
-    f.T_world_camera = test::lookAt({1.2 * std::cos(a), 1.2 * std::sin(a), 0.5}, {0, 0, 0.1});
-    f.depth_m = test::boxDepth(K, f.T_world_camera, {-0.2, -0.15, 0}, {0.2, 0.15, 0.3});
-    f.labels = core::LabelImage(K.width, K.height, 1, static_cast<uint16_t>(i % 2));
-    frames.push_back(std::move(f));
-  }
-  return frames;
-}
+using test::boxViews;
 
 TEST(SemanticTsdfIntegrator, RepeatingEveryFrameLeavesNormalisedDataTermUnchanged) {
   const core::PinholeIntrinsics K = tinyCamera();
