@@ -20,6 +20,7 @@ struct SimulateArgs {
   std::vector<double> pitch_deg = {options.min_pitch_deg, options.max_pitch_deg};
   pipeline::UserScene user;
   std::string up = "z";
+  std::string floor = "1x1";
   bool frames_given = false;
   std::string out;
   bool preview = false;
@@ -31,11 +32,25 @@ void runSimulate(SimulateArgs a) {
   if (a.pitch_deg.size() != 2) throw std::invalid_argument("--pitch takes two angles: MIN,MAX (degrees)");
   a.options.min_pitch_deg = a.pitch_deg[0];
   a.options.max_pitch_deg = a.pitch_deg[1];
+  {
+    const size_t x = a.floor.find('x');
+    size_t n0 = 0, n1 = 0;
+    try {
+      if (x == std::string::npos) throw std::invalid_argument("");
+      a.options.floor_rows = std::stoi(a.floor.substr(0, x), &n0);
+      a.options.floor_cols = std::stoi(a.floor.substr(x + 1), &n1);
+    } catch (const std::exception&) {
+      n0 = 0;
+    }
+    if (n0 != x || x + 1 + n1 != a.floor.size())
+      throw std::invalid_argument("--floor takes ROWSxCOLS, e.g. 4x4 (got '" + a.floor + "')");
+  }
   const bool mesh = !a.user.mesh_path.empty();
   if (mesh != !a.user.labels_path.empty())
     throw std::invalid_argument("--mesh and --labels go together: the map classes the mesh's objects");
   if (!mesh && !a.user.poses_path.empty()) throw std::invalid_argument("--poses needs --mesh");
   if (!mesh && a.up != "z") throw std::invalid_argument("--up needs --mesh");
+  if (mesh && a.floor != "1x1") throw std::invalid_argument("--floor and --mesh exclude each other");
   if (!a.user.poses_path.empty() && a.frames_given)
     throw std::invalid_argument("--frames and --poses exclude each other: the poses file sets the frames");
   a.user.y_up = a.up == "y";
@@ -73,6 +88,7 @@ Examples:
   semfuse simulate --scenes 20 --seed 7 --sensors kinect,stereo-sgbm@15 --frames 100 --out sim/train
   semfuse simulate --scenes 5 --sensors kinect:640x480,noisy-kinect:640x480 --out sim/scannet-like
   semfuse simulate --scenes 2 --pitch -20,10 --out sim/level-views
+  semfuse simulate --scenes 1 --floor 4x4 --sensors kinect:640x480 --frames 150 --out sim/floor
   semfuse simulate --mesh room.obj --labels classes.json --sensors kinect,stereo-sgbm --out sim/mine
   semfuse simulate --mesh room.obj --labels classes.json --poses poses.txt --up y --out sim/mine
 
@@ -98,6 +114,9 @@ row-major; camera x right, y down, z forward). See docs/simulator.md.)");
   cmd->add_option("--split", args->options.split, "Train,val,test fractions")->delimiter(',')->capture_default_str();
   cmd->add_option("--pitch", args->pitch_deg, "Pitch range MIN,MAX of the wall views (degrees, + up)")
       ->delimiter(',')->capture_default_str();
+  cmd->add_option("--floor", args->floor,
+                  "Rooms per scene, ROWSxCOLS side by side (a floor of rooms walked room by room, --frames each)")
+      ->capture_default_str();
   cmd->add_option("--mesh", args->user.mesh_path, "Simulate your own scene: an OBJ or PLY mesh (metres)")->check(CLI::ExistingFile);
   cmd->add_option("--labels", args->user.labels_path, "With --mesh: JSON map of object names to classes")->check(CLI::ExistingFile);
   cmd->add_option("--poses", args->user.poses_path, "With --mesh: camera-to-world poses, one per line")->check(CLI::ExistingFile);

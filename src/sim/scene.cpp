@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "sim/internal/room_generator.h"
 
@@ -192,6 +193,53 @@ Scene generateRoom(uint64_t seed, const SceneOptions& options) {
   Scene scene = internal::buildRoomSolids(seed, options);
   for (const Solid& solid : scene.solids) addSolidToMesh(scene, solid);
   return scene;
+}
+
+namespace {
+
+/// Moves every part of a scene by `offset` (world metres).
+void translate(Scene* scene, const Eigen::Vector3f& offset) {
+  for (Solid& s : scene->solids) s.centre += offset;
+  for (Eigen::Vector3f& v : scene->mesh.vertices) v += offset;
+  for (Eigen::Vector4f& r : scene->footprint) r += Eigen::Vector4f(offset.x(), offset.y(), offset.x(), offset.y());
+}
+
+/// Appends `room` to `floor`, its materials after the floor's.
+void append(const Scene& room, Scene* floor) {
+  const int material_offset = static_cast<int>(floor->materials.size());
+  floor->materials.insert(floor->materials.end(), room.materials.begin(), room.materials.end());
+  for (Solid s : room.solids) {
+    s.material += material_offset;
+    floor->solids.push_back(s);
+  }
+  const int vertex_offset = static_cast<int>(floor->mesh.vertices.size());
+  floor->mesh.vertices.insert(floor->mesh.vertices.end(), room.mesh.vertices.begin(), room.mesh.vertices.end());
+  for (const Eigen::Vector3i& t : room.mesh.triangles) floor->mesh.triangles.push_back(t.array() + vertex_offset);
+  floor->triangle_label.insert(floor->triangle_label.end(), room.triangle_label.begin(), room.triangle_label.end());
+  for (uint16_t m : room.triangle_material) floor->triangle_material.push_back(static_cast<uint16_t>(m + material_offset));
+  floor->footprint.insert(floor->footprint.end(), room.footprint.begin(), room.footprint.end());
+}
+
+}  // namespace
+
+Scene generateFloor(uint64_t seed, int rows, int cols, const SceneOptions& options, std::vector<Scene>* rooms) {
+  if (rows < 1 || cols < 1) throw std::invalid_argument("generateFloor: need at least one room per side");
+  SceneOptions room_options = options;
+  room_options.min_height_m = room_options.max_height_m = 0.5 * (options.min_height_m + options.max_height_m);
+  const float pitch = static_cast<float>(options.max_side_m + 0.5);
+  Scene floor;
+  floor.seed = seed;
+  floor.height_m = static_cast<float>(room_options.min_height_m);
+  if (rooms) rooms->clear();
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      Scene room = generateRoom(seed * 7919ull + static_cast<uint64_t>(r * cols + c) + 1, room_options);
+      translate(&room, Eigen::Vector3f(pitch * c, pitch * r, 0));
+      if (floor.classes.empty()) floor.classes = room.classes;
+      append(room, &floor);
+      if (rooms) rooms->push_back(std::move(room));
+    }
+  return floor;
 }
 
 }  // namespace semfuse::sim

@@ -95,6 +95,14 @@ struct SceneOptions {
 /// Deterministic for a seed.
 Scene generateRoom(uint64_t seed, const SceneOptions& options = {});
 
+/// A floor of rows × cols generated rooms side by side, for scenes larger than one room: room
+/// (r, c) is generateRoom of a seed derived from `seed` and its index, all of the same height
+/// (the middle of the options' range), placed on a regular pitch of max_side_m + 0.5 m, so
+/// walls never overlap. The floor's footprint is the union of the rooms'. `rooms`, when given,
+/// receives each placed room on its own (for per-room trajectories). Deterministic for a seed.
+Scene generateFloor(uint64_t seed, int rows, int cols, const SceneOptions& options = {},
+                    std::vector<Scene>* rooms = nullptr);
+
 /// Appends the triangles of `solid` (all faces; caps for cylinders) to the scene's mesh.
 void addSolidToMesh(Scene& scene, const Solid& solid, int cylinder_segments = 24);
 

@@ -26,6 +26,8 @@ void SimulationOptions::validate() const {
   if (sensors.empty()) throw std::invalid_argument("--sensors: no sensor given");
   if (!(min_pitch_deg >= -80 && min_pitch_deg <= max_pitch_deg && max_pitch_deg <= 80))
     throw std::invalid_argument("--pitch: need -80 <= MIN <= MAX <= 80 degrees");
+  if (floor_rows < 1 || floor_cols < 1 || floor_rows * floor_cols > 400)
+    throw std::invalid_argument("--floor: need 1 to 400 rooms (ROWSxCOLS)");
 }
 
 SensorSpec parseSensorSpec(const std::string& text, int width, int height) {
@@ -153,10 +155,21 @@ SimulatedScene simulateScene(const SimulationOptions& options, const std::vector
   SimulatedScene out;
   out.name = sceneName(index);
   out.seed = mixSeed(options.seed * 1000003ull + static_cast<uint64_t>(index));
-  auto scene = std::make_shared<const Scene>(generateRoom(out.seed));
+  const TrajectoryOptions topt = trajectoryOptions(options, specs);
+  std::shared_ptr<const Scene> scene;
+  if (options.floor_rows * options.floor_cols == 1) {
+    scene = std::make_shared<const Scene>(generateRoom(out.seed));
+    out.trajectory = generateTrajectory(*scene, Renderer(*scene), mixSeed(out.seed ^ 0x7472616A), topt);
+  } else {
+    // A floor: each room walked on its own (a loop can't pass through walls), one after another.
+    std::vector<Scene> rooms;
+    scene = std::make_shared<const Scene>(generateFloor(out.seed, options.floor_rows, options.floor_cols, {}, &rooms));
+    for (size_t r = 0; r < rooms.size(); ++r) {
+      const auto walk = generateTrajectory(rooms[r], Renderer(rooms[r]), mixSeed((out.seed + r) ^ 0x7472616A), topt);
+      out.trajectory.insert(out.trajectory.end(), walk.begin(), walk.end());
+    }
+  }
   auto renderer = std::make_shared<const Renderer>(*scene);
-  out.trajectory = generateTrajectory(*scene, *renderer, mixSeed(out.seed ^ 0x7472616A),
-                                      trajectoryOptions(options, specs));
   out.scene = scene;
   assembleDataset(options, specs, renderer, out);
   return out;

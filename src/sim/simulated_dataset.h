@@ -27,6 +27,9 @@ struct SimulationOptions {
   std::vector<double> split = {0.7, 0.15, 0.15};  ///< train, val, test fractions
   /// Pitch range of the trajectories' wall views (degrees, TrajectoryOptions).
   double min_pitch_deg = -35, max_pitch_deg = 35;
+  /// Rooms per floor (rows × cols, generateFloor): 1 × 1 is one room per scene; more makes every
+  /// scene a floor of rooms side by side, walked through room by room with `frames` frames each.
+  int floor_rows = 1, floor_cols = 1;
 
   /// Throws std::invalid_argument naming the offending option.
   void validate() const;

@@ -2,6 +2,8 @@
 // and one room's dataset (reproducible for its seed).
 #include "sim/simulated_dataset.h"
 
+#include "sim/scene.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -90,6 +92,45 @@ TEST(SimulateScene, DatasetOfTheRoomWithGroundTruthAndSensorsAtTheirRates) {
   EXPECT_EQ(fa.depth_m.storage(), fb.depth_m.storage());
   EXPECT_FALSE(fa.outlier_mask.empty());
   EXPECT_NE(simulateScene(o, specs, 2).seed, a.seed);
+}
+
+TEST(SimulateScene, AFloorOfRoomsIsWalkedRoomByRoom) {
+  SimulationOptions o;
+  o.seed = 5;
+  o.frames = 8;
+  o.width = 64;
+  o.height = 48;
+  o.voxel_size_m = 0.25;
+  o.sensors = {"kinect"};
+  o.floor_rows = 2;
+  o.floor_cols = 3;
+  const SimulatedScene f = simulateScene(o, sensorSpecs(o), 0);
+  std::vector<Scene> rooms;
+  const Scene floor = generateFloor(f.seed, 2, 3, {}, &rooms);
+  ASSERT_EQ(rooms.size(), 6u);
+  EXPECT_EQ(floor.solids.size(), [&] { size_t n = 0; for (const auto& r : rooms) n += r.solids.size(); return n; }());
+  EXPECT_EQ(floor.mesh.triangles.size(), f.scene->mesh.triangles.size());  // the same floor
+  // Rooms on a 6.5 m pitch (max side 6 m + 0.5 m), none reaching into another's cell, one height.
+  for (size_t i = 0; i < rooms.size(); ++i) {
+    const Eigen::Vector3f cell(6.5f * float(i % 3), 6.5f * float(i / 3), 0.f);
+    EXPECT_GE(rooms[i].boundsMin().x(), cell.x() - 0.25f) << i;
+    EXPECT_GE(rooms[i].boundsMin().y(), cell.y() - 0.25f) << i;
+    EXPECT_LE(rooms[i].boundsMax().x(), cell.x() + 6.25f) << i;
+    EXPECT_LE(rooms[i].boundsMax().y(), cell.y() + 6.25f) << i;
+    EXPECT_FLOAT_EQ(rooms[i].height_m, floor.height_m);
+  }
+  EXPECT_GT(floor.boundsMax().x() - floor.boundsMin().x(), 2 * 6.5f + 2.9f);
+  EXPECT_GT(floor.boundsMax().y() - floor.boundsMin().y(), 6.5f + 2.9f);
+  // 8 poses per room, room after room, each segment in its room's air.
+  ASSERT_EQ(f.trajectory.size(), 48u);
+  EXPECT_EQ(f.dataset.sensors[0].size(), 48u);
+  for (size_t k = 0; k < f.trajectory.size(); ++k)
+    EXPECT_TRUE(rooms[k / 8].inAir(f.trajectory[k].translation().cast<float>())) << "pose " << k;
+  // Ground truth over the whole floor.
+  const core::Grid& g = f.dataset.ground_truth->grid;
+  EXPECT_GT(g.maxCorner().x() - g.minCorner().x(), 2 * 6.5 + 2.9);
+  o.floor_cols = 0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 
 }  // namespace
