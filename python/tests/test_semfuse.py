@@ -148,11 +148,14 @@ def test_a_simulated_room_is_the_clis_and_its_perfect_fusion_matches_its_ground_
     assert {"sa", "fa", "miou", "sa_visible", "classes"} <= metrics.keys()
     with pytest.raises(ValueError, match="features=True"):
         fused.sensor_features("perfect")
-    features = sf.fuse(room, sensors=["kinect"], features=True).sensor_features("kinect")
+    kinect = sf.fuse(room, sensors=["kinect"], features=True)
+    features = kinect.sensor_features("kinect")
     observed = fused.sensor_count("perfect") > 0
     assert features.shape == fused.grid.shape + (15,)
     assert np.abs(features[..., :9]).max() <= 3 + 1e-5  # depth-patch residuals clamped to ±3 bands (a mean: rounding)
-    assert (features[..., 11:] == 0).all()  # no stereo: no NCC
+    assert (features[..., 11:13] == 0).all()  # no stereo: no NCC
+    assert ((features[..., 13] >= 0) & (features[..., 13] <= 1)).all()  # a fraction of the observations
+    assert (features[..., 14][kinect.sensor_count("kinect") > 0] > 0).all()  # the measured depth
     assert np.count_nonzero(features[..., 9]) > 0.5 * observed.sum()
 
 

@@ -74,6 +74,16 @@ void BlockVolume::releaseUnused(size_t first, const std::vector<int32_t>& new_su
   blocks_.resize(index_.compactTail(first, keep));
 }
 
+int64_t BlockVolume::observedVoxels() const {
+  int64_t n = 0;
+#pragma omp parallel for reduction(+ : n) schedule(static)
+  for (int64_t s = 0; s < static_cast<int64_t>(blocks_.size()); ++s) {
+    const uint32_t* c = blocks_[static_cast<size_t>(s)].count.get();
+    for (int v = 0; v < kBlockVoxels; ++v) n += c[v] > 0;
+  }
+  return n;
+}
+
 uint64_t BlockVolume::bytes() const {
   return blocks_.size() * (countBytes() + (features_ ? featureBytes() : 0)) + surface_blocks_ * surfaceBytes();
 }

@@ -58,6 +58,8 @@ class BlockVolume {
   /// allocation reserved but did not use.
   void releaseUnused(size_t first, const std::vector<int32_t>& new_surfaces);
 
+  /// Voxels observed at least once.
+  int64_t observedVoxels() const;
   /// Bytes held by the blocks.
   uint64_t bytes() const;
   /// Bytes of one block's tiers.

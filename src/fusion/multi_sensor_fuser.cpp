@@ -129,6 +129,42 @@ uint64_t MultiSensorFuser::blockBytes() const {
   return bytes;
 }
 
+int64_t MultiSensorFuser::observedVoxels() const {
+  if (blocks_.size() == 1) return blocks_[0].observedVoxels();
+  // The union over sensors, block by block of the first sensor holding each block.
+  int64_t n = 0;
+  for (size_t s = 0; s < blocks_.size(); ++s) {
+    const core::BlockVolume& b = blocks_[s];
+#pragma omp parallel for reduction(+ : n) schedule(static)
+    for (int64_t slot = 0; slot < static_cast<int64_t>(b.numBlocks()); ++slot) {
+      const Eigen::Vector3i& bc = b.index().coords(static_cast<int32_t>(slot));
+      std::vector<const uint32_t*> others;
+      bool counted_before = false;
+      for (size_t o = 0; o < blocks_.size(); ++o) {
+        if (o == s) continue;
+        const int32_t other = blocks_[o].index().find(bc);
+        if (other == core::BlockIndex::kAbsent) continue;
+        if (o < s) counted_before = true;
+        others.push_back(blocks_[o].block(other).count.get());
+      }
+      if (counted_before) continue;
+      const uint32_t* c = b.block(static_cast<int32_t>(slot)).count.get();
+      for (int v = 0; v < core::kBlockVoxels; ++v) {
+        bool seen = c[v] > 0;
+        for (const uint32_t* oc : others) seen = seen || oc[v] > 0;
+        n += seen;
+      }
+    }
+  }
+  return n;
+}
+
+uint64_t MultiSensorFuser::denseBytes() const {
+  const uint64_t K = static_cast<uint64_t>(num_labels_);
+  const uint64_t per_sensor = 4 * (K + 1) + 8 + (features_ ? 4 * (core::kNumFeatures + 2) : 0);
+  return static_cast<uint64_t>(grid().numVoxels()) * (4 * K + 1 + 8 + names_.size() * per_sensor);
+}
+
 void MultiSensorFuser::checkDense(uint64_t bytes_per_voxel, const std::string& what) const {
   const core::Grid& g = gridLocked();
   core::checkAllocation(static_cast<uint64_t>(g.numVoxels()) * bytes_per_voxel,

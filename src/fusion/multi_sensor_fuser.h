@@ -66,6 +66,11 @@ class MultiSensorFuser {
   const core::BlockVolume& blocks(size_t s) const { return blocks_.at(s); }
   /// Bytes the blocks of all sensors hold.
   uint64_t blockBytes() const;
+  /// Voxels observed by any sensor, counted on the blocks.
+  int64_t observedVoxels() const;
+  /// Bytes of the dense volumes `fuse` writes for grid(): the combined data term, labels and
+  /// TSDF, and every sensor's data term, count, TSDF (and features).
+  uint64_t denseBytes() const;
 
   /// Dense copies on grid(), made on first use after the last integration; throw
   /// std::invalid_argument (naming the grid and the memory) when they do not fit in memory.

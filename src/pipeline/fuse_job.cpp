@@ -1,5 +1,6 @@
 #include "pipeline/fuse_job.h"
 
+#include "core/memory.h"
 #include "core/timer.h"
 #include "io/result_summary.h"
 #include "io/result_volumes.h"
@@ -39,8 +40,7 @@ nlohmann::json sensorsJson(const core::Dataset& dataset, const fusion::DatasetFu
   nlohmann::json sensors = nlohmann::json::array();
   for (size_t s = 0; s < fuser.numSensors(); ++s) {
     const core::SensorInfo& info = dataset.sensor(fuser.sensorName(s)).info();
-    int64_t seen = 0;
-    for (uint32_t c : fuser.semantic(s).count) seen += c > 0;
+    const int64_t seen = fuser.blocks(s).observedVoxels();
     sensors.push_back({{"name", info.name},
                        {"model", info.model},
                        {"frames", fuser.framesIntegrated(s)},
@@ -63,23 +63,39 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   const core::Stopwatch total;
   const fusion::DatasetFusion run = fusion::fuseDataset(dataset, options, progress.stage);
   const fusion::MultiSensorFuser& fuser = *run.fuser;
-  progress.report("grid: " + fuser.grid().describe());
+  progress.report("grid: " + fuser.grid().describe() + ", " + std::to_string(fuser.blocks(0).numBlocks()) +
+                  " blocks of sensor '" + fuser.sensorName(0) + "', " + core::formatBytes(fuser.blockBytes()) + " in blocks");
 
-  const core::Stopwatch combine;
-  const std::vector<float> data_term = fuser.standardDataTerm();
-  const core::LabelVolume labels = fuser.inputLabels();
-  const core::TsdfVolume fused_tsdf = fuser.fusedTsdf();
-  const double combine_s = combine.seconds();
-
+  // The TSDF mesh comes from the blocks and works at any scale; the dense outputs (volumes.npz,
+  // the argmin labels and their class meshes) only where the scene's dense grid fits in memory.
+  const uint64_t dense_bytes = fuser.denseBytes();
+  const uint64_t available = core::availableMemoryBytes();
+  const bool dense = available == 0 || dense_bytes <= available / 2;
   const core::Stopwatch meshing;
   nlohmann::json meshes = nlohmann::json::array();
   meshes.push_back(writeMeshFile(dir, "mesh_tsdf.ply", "tsdf", fusedTsdfSurface(fuser, dataset.labels)));
-  for (auto& m : writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels))
-    meshes.push_back(m);
-  const double mesh_s = meshing.seconds();
-  const core::Stopwatch writing;
-  writeVolumes(dir + "/volumes.npz", fuser, fused_tsdf, data_term, labels);
-  const double write_s = writing.seconds();
+  double mesh_s = meshing.seconds(), combine_s = 0, write_s = 0;
+  nlohmann::json label_counts;
+  if (dense) {
+    const core::Stopwatch combine;
+    const std::vector<float> data_term = fuser.standardDataTerm();
+    const core::LabelVolume labels = fuser.inputLabels();
+    const core::TsdfVolume fused_tsdf = fuser.fusedTsdf();
+    combine_s = combine.seconds();
+    const core::Stopwatch class_meshing;
+    for (auto& m : writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels))
+      meshes.push_back(m);
+    mesh_s += class_meshing.seconds();
+    const core::Stopwatch writing;
+    writeVolumes(dir + "/volumes.npz", fuser, fused_tsdf, data_term, labels);
+    write_s = writing.seconds();
+    label_counts = io::labelCountsJson(labels.labels, dataset.labels);
+  } else {
+    progress.report("the dense grid " + fuser.grid().describe() + " would need " + core::formatBytes(dense_bytes) +
+                    " of " + core::formatBytes(available) +
+                    " available: wrote the TSDF mesh from the blocks, no volumes.npz or class meshes "
+                    "(crop with --bounds for those)");
+  }
 
   nlohmann::json summary = io::summaryHeader(
       SEMFUSE_VERSION, info.command_line,
@@ -95,10 +111,9 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   // `fuse` makes no random choice; the field is kept so that every output records its seed.
   summary["seed"] = nullptr;
   summary["sensors"] = sensorsJson(dataset, run);
-  int64_t num_observed = 0;
-  for (uint8_t o : fuser.observed()) num_observed += o;
-  summary["observed_voxels"] = num_observed;
-  summary["label_counts"] = io::labelCountsJson(labels.labels, dataset.labels);
+  summary["observed_voxels"] = fuser.observedVoxels();
+  summary["dense_outputs"] = dense;
+  if (dense) summary["label_counts"] = label_counts;
   summary["meshes"] = meshes;
   summary["threads"] = omp_get_max_threads();
   double integrate_s = 0;
