@@ -250,7 +250,7 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
   const int64_t num_blocks = culler.numBlocks();
 #pragma omp parallel for schedule(dynamic, 8)
   for (int64_t b = 0; b < num_blocks; ++b)
-    culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) { f.accumulate(out, lo, hi); });
+    culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, bool) { f.accumulate(out, lo, hi); });
 }
 
 void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntrinsics& K, double stereo_baseline_m,
@@ -258,10 +258,10 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
   if (!volume || !volume->hasFeatures())
     throw std::invalid_argument("FeatureExtractor::extract: no volume with features enabled");
   const core::VoxelLattice& lattice = volume->lattice();
+  if (blocks.slots.empty()) return;
+  if (!blocks.culler) throw std::invalid_argument("FeatureExtractor::extract: the blocks were not allocated for this frame");
   const FeatureFrame f(frame, K, stereo_baseline_m, lattice.voxel_size_m, options_);
-  const core::Grid lgrid = internal::latticeGrid(lattice);
-  const internal::BlockCuller culler(lgrid, frame.depth_m, K, f.cameraFromWorld(), f.band(), f.minDepth(),
-                                     f.maxDepth(), /*need_free=*/true);
+  const internal::BlockCuller& culler = *blocks.culler;
   const int64_t n = static_cast<int64_t>(blocks.slots.size());
 #pragma omp parallel for schedule(dynamic, 4)
   for (int64_t i = 0; i < n; ++i) {
@@ -274,7 +274,9 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
       hi = hi.cwiseMin(crop->hi);
     }
     const BlockFeatureLayout out{&lattice, first, b.features.get(), nullptr, b.ncc_count.get()};
-    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi) { f.accumulate(out, slo, shi); });
+    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool) {
+      f.accumulate(out, slo, shi);
+    });
   }
 }
 

@@ -136,6 +136,22 @@ int64_t integrateBox(const Layout& vol, const FrameView& f, const BandOptions& o
   return updated;
 }
 
+/// The update of a box the culler found to be certainly free space (BlockCuller::Reach::all_free):
+/// every voxel gets the free-space observation, without projecting it.
+template <typename Layout>
+int64_t integrateFreeBox(const Layout& vol, const BandOptions& o, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+  const int free_label = o.K - 1;
+  for (int k = lo.z(); k < hi.z(); ++k)
+    for (int j = lo.y(); j < hi.y(); ++j) {
+      const int64_t row = vol.rowStart(lo.x(), j, k);
+      for (int64_t idx = row; idx < row + (hi.x() - lo.x()); ++idx) {
+        if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
+        ++vol.count[idx];
+      }
+    }
+  return int64_t(hi.x() - lo.x()) * (hi.y() - lo.y()) * (hi.z() - lo.z());
+}
+
 template <typename Layout>
 using BoxFn = int64_t (*)(const Layout&, const FrameView&, const BandOptions&, const Eigen::Vector3i&,
                           const Eigen::Vector3i&);
@@ -249,9 +265,9 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   int64_t processed = 0, visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 8) reduction(+ : processed, visited, updated)
   for (int64_t b = 0; b < num_blocks; ++b) {
-    processed += culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+    processed += culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, bool all_free) {
       visited += int64_t(hi.x() - lo.x()) * (hi.y() - lo.y()) * (hi.z() - lo.z());
-      updated += box_fn(vol, p.view, o, lo, hi);
+      updated += all_free ? integrateFreeBox(vol, o, lo, hi) : box_fn(vol, p.view, o, lo, hi);
     });
   }
   return {num_blocks, processed, visited, updated};
@@ -267,13 +283,12 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
   FrameBlocks out;
   out.first_new = volume->numBlocks();
 
+  const core::Grid lgrid = internal::latticeGrid(lattice);
+  out.culler = std::make_shared<const internal::BlockCuller>(lgrid, frame.depth_m, intrinsics, p.T_camera_world, band,
+                                                             p.view.min_depth, p.view.max_depth, /*need_free=*/true);
+  const internal::BlockCuller& culler = *out.culler;
   // The frustum up to the farthest valid depth (plus the band), as a box of lattice voxels.
-  const float* depth = frame.depth_m.data();
-  const int64_t npix = int64_t(frame.depth_m.width()) * frame.depth_m.height();
-  float far = 0;
-#pragma omp parallel for reduction(max : far)
-  for (int64_t i = 0; i < npix; ++i)
-    if (depth[i] >= p.view.min_depth && depth[i] <= p.view.max_depth) far = std::max(far, depth[i]);
+  const float far = culler.farthestDepth();
   if (far == 0) return out;
   const core::RigidTransform& T_wc = frame.T_world_camera;
   Eigen::Vector3d pmin = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), pmax = -pmin;
@@ -297,9 +312,6 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
   // Blocks in that box the frame may update: super-blocks of 4³ blocks first, then blocks, both
   // by the integrator's conservative culling test. Per super-block lists, concatenated in
   // order, keep the allocation order independent of the thread count.
-  const core::Grid lgrid = internal::latticeGrid(lattice);
-  const internal::BlockCuller culler(lgrid, frame.depth_m, intrinsics, p.T_camera_world, band,
-                                     p.view.min_depth, p.view.max_depth, /*need_free=*/true);
   constexpr int kSuper = 4 * core::kBlockSide;
   const Eigen::Vector3i b0 = core::blockOf(lo), b1 = core::blockOf((hi.array() - 1).matrix());
   const Eigen::Vector3i ns = ((b1 - b0).array() / 4 + 1).matrix();
@@ -368,9 +380,10 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, con
   const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
   const BandOptions o{K, band, 1.f / band, options_.free_space_cost};
   const BoxFn<BlockLayout> box_fn = selectBoxFn<BlockLayout>(p.source, true, true);
-  const core::Grid lgrid = internal::latticeGrid(lattice);
-  const internal::BlockCuller culler(lgrid, frame.depth_m, intrinsics, p.T_camera_world, band,
-                                     p.view.min_depth, p.view.max_depth, /*need_free=*/true);
+  if (!blocks.culler && !blocks.slots.empty())
+    throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
+  if (blocks.slots.empty()) return {};
+  const internal::BlockCuller& culler = *blocks.culler;
   const int64_t n = static_cast<int64_t>(blocks.slots.size());
   int64_t visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 4) reduction(+ : visited, updated)
@@ -390,9 +403,9 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, con
                           surface,
                           surface ? surface + core::kBlockVoxels : nullptr,
                           K - 1};
-    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi) {
+    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
       visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
-      updated += box_fn(vol, p.view, o, slo, shi);
+      updated += all_free ? integrateFreeBox(vol, o, slo, shi) : box_fn(vol, p.view, o, slo, shi);
     });
   }
   return {n, n, visited, updated};

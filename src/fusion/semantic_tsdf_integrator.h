@@ -9,6 +9,7 @@
 #include "core/tsdf_volume.h"
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace semfuse::fusion {
@@ -28,11 +29,17 @@ struct VoxelBox {
   Eigen::Vector3i lo, hi;
 };
 
+namespace internal {
+class BlockCuller;
+}
+
 /// The blocks of a BlockVolume one frame may update (SemanticTsdfIntegrator::allocate).
 struct FrameBlocks {
   std::vector<int32_t> slots;  ///< every block to visit, allocated
   size_t first_new = 0;        ///< slots from here on were allocated for this frame
   std::vector<int32_t> new_surfaces;  ///< blocks given their surface tier for this frame
+  /// The frame's culling test, built once for allocation, integration and features.
+  std::shared_ptr<const internal::BlockCuller> culler;
 };
 
 struct IntegrationStats {

@@ -31,6 +31,9 @@ class BlockCuller {
   struct Reach {
     bool band = false;  ///< some voxel may fall into the band
     bool free = false;  ///< some voxel may lie in front of the band (free space)
+    /// Every voxel is certainly free space: it projects into the image, past the near limit,
+    /// onto valid depth more than the band behind it (so its update needs no projection).
+    bool all_free = false;
   };
 
   /// `grid` gives the voxel centres (any integer voxel coordinates, so a grid with the fusion
@@ -41,9 +44,12 @@ class BlockCuller {
               float band_m, float min_depth_m, float max_depth_m, bool need_free);
 
   int64_t numBlocks() const { return int64_t(nb_.x()) * nb_.y() * nb_.z(); }
+  /// The largest valid depth of the frame (0 without any).
+  float farthestDepth() const { return tiles_.farthest(); }
 
-  /// Calls visit(lo, hi) for each 4³ sub-block [lo, hi) of block `b` of the grid that may be
-  /// updated. Returns false (visiting nothing) when the whole block is culled. Thread-safe.
+  /// Calls visit(lo, hi, all_free) for each 4³ sub-block [lo, hi) of block `b` of the grid that
+  /// may be updated (all_free: Reach::all_free). Returns false (visiting nothing) when the whole
+  /// block is culled. Thread-safe.
   template <typename Visit>
   bool visitBlock(int64_t b, Visit&& visit) const {
     const Eigen::Vector3i bc(static_cast<int>(b % nb_.x()), static_cast<int>((b / nb_.x()) % nb_.y()),
@@ -55,7 +61,7 @@ class BlockCuller {
     return true;
   }
 
-  /// Calls visit(lo, hi) for each 4³ sub-block of the block [lo, hi) that may be updated.
+  /// Calls visit(lo, hi, all_free) for each 4³ sub-block of the block [lo, hi) that may be updated.
   template <typename Visit>
   void visitSubBlocks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Visit&& visit) const {
     // Second level: the footprint of a 4³ sub-block is much tighter (surfaces seen at grazing
@@ -65,8 +71,10 @@ class BlockCuller {
                                 ((c >> 2) & 1) * kSubBlock);
       const Eigen::Vector3i slo = lo + off;
       const Eigen::Vector3i shi = (slo.array() + kSubBlock).min(hi.array());
-      if ((slo.array() >= shi.array()).any() || !mayUpdate(slo, shi)) continue;
-      visit(slo, shi);
+      if ((slo.array() >= shi.array()).any()) continue;
+      const Reach r = reach(slo, shi);
+      if (!r.band && !(need_free_ && r.free)) continue;
+      visit(slo, shi, need_free_ && r.all_free);
     }
   }
 
@@ -78,8 +86,8 @@ class BlockCuller {
 
  private:
 
-  const core::Grid& grid_;
-  const core::PinholeIntrinsics& K_;
+  core::Grid grid_;
+  core::PinholeIntrinsics K_;
   double T_[12];
   DepthTiles tiles_;
   Eigen::Vector3i nb_;
