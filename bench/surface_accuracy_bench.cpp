@@ -2,10 +2,12 @@
 // mesh, from the same frames at equal voxel size and truncation (2 voxels), against the
 // simulator's exact scene mesh (`scene.ply` of a `semfuse simulate` scene). Prints, for each
 // reconstruction, accuracy (distances of its surface to the truth), completeness (of the
-// observed truth to it) and the F-score at 1 and 2 voxels. Usage:
+// observed truth to it) and the F-score at 1 and 2 voxels; semfuse with and without free space
+// carving the TSDF (IntegratorOptions::carve_free_space). Usage:
 //   bench_surface_accuracy SCENE_DIR [--sensor kinect] [--voxel-size 0.02] [--samples 300000]
-// "Observed truth": the truth's sample points within 5 voxels of either reconstruction — the
-// same points for both, so that surfaces no sensor saw count for neither.
+// "Observed truth": the truth's sample points some frame (every 10th) sees — they project into
+// its image where the measured depth is within one voxel of theirs — the same points for all
+// methods, so that surfaces no frame saw count for none.
 #include "core/timer.h"
 #include "fusion/multi_sensor_fuser.h"
 #include "io/dataset_reader.h"
@@ -15,6 +17,7 @@
 #include <open3d/t/geometry/RaycastingScene.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -91,17 +94,22 @@ int main(int argc, char** argv) {
 
     fusion::IntegratorOptions opt;
     opt.band_voxels = 2.0;
-    fusion::MultiSensorFuser fuser(core::VoxelLattice{Eigen::Vector3d::Zero(), vs}, ds.labels.numLabels(),
-                                   {stream.info().name}, opt);
+    fusion::IntegratorOptions carving = opt;
+    carving.carve_free_space = true;
+    const core::VoxelLattice lattice{Eigen::Vector3d::Zero(), vs};
+    fusion::MultiSensorFuser fuser(lattice, ds.labels.numLabels(), {stream.info().name}, opt);
+    fusion::MultiSensorFuser carved(lattice, ds.labels.numLabels(), {stream.info().name}, carving);
     open3d::pipelines::integration::ScalableTSDFVolume o3d(vs, opt.band_voxels * vs,
                                                            open3d::pipelines::integration::TSDFVolumeColorType::NoColor);
     const open3d::camera::PinholeCameraIntrinsic o3d_K(K.width, K.height, K.fx, K.fy, K.cx, K.cy);
     double ours_s = 0, peer_s = 0;
+    std::vector<core::Frame> seen;  // every 10th frame, for the observed truth
     for (size_t i = 0; i < stream.size(); ++i) {
-      const core::Frame f = stream.load(i);
+      core::Frame f = stream.load(i);
       core::Stopwatch t;
       fuser.integrate(0, f, K);
       ours_s += t.seconds();
+      carved.integrate(0, f, K);
       open3d::geometry::Image depth, color;
       depth.Prepare(K.width, K.height, 1, 4);
       std::copy_n(f.depth_m.data(), f.depth_m.size(), depth.PointerAs<float>());
@@ -109,8 +117,14 @@ int main(int argc, char** argv) {
       t = core::Stopwatch();
       o3d.Integrate(open3d::geometry::RGBDImage(color, depth), o3d_K, f.T_world_camera.inverse().matrix());
       peer_s += t.seconds();
+      if (i % 10 == 0) {
+        f.intensity = {};
+        f.labels = {};
+        seen.push_back(std::move(f));
+      }
     }
     open3d::geometry::TriangleMesh ours = toOpen3d(pipeline::fusedTsdfSurface(fuser, ds.labels));
+    open3d::geometry::TriangleMesh ours_carved = toOpen3d(pipeline::fusedTsdfSurface(carved, ds.labels));
     const auto peer = o3d.ExtractTriangleMesh();
     std::printf("%zu frames of %s (%dx%d), voxel %.3f m, truncation %.3f m; integration %.2f s semfuse, %.2f s Open3D\n",
                 stream.size(), stream.info().name.c_str(), K.width, K.height, vs, opt.band_voxels * vs, ours_s, peer_s);
@@ -118,11 +132,26 @@ int main(int argc, char** argv) {
     open3d::utility::random::Seed(1);
     const auto truth_pts = truth->SamplePointsUniformly(samples);
     const auto ours_pts = ours.SamplePointsUniformly(samples);
+    const auto carved_pts = ours_carved.SamplePointsUniformly(samples);
     const auto peer_pts = peer->SamplePointsUniformly(samples);
-    const std::vector<float> truth_to_ours = distancesTo(ours, *truth_pts), truth_to_peer = distancesTo(*peer, *truth_pts);
-    std::vector<bool> observed(truth_to_ours.size());
-    for (size_t i = 0; i < observed.size(); ++i) observed[i] = std::min(truth_to_ours[i], truth_to_peer[i]) < 5 * vs;
-    std::printf("observed truth: %.1f %% of the truth's %d samples\n", 100 * fraction(truth_to_ours, 1e30, &observed), samples);
+    std::vector<bool> observed(truth_pts->points_.size(), false);
+#pragma omp parallel for schedule(dynamic, 1024)
+    for (int64_t i = 0; i < int64_t(observed.size()); ++i) {
+      const Eigen::Vector3d& p = truth_pts->points_[size_t(i)];
+      for (const core::Frame& f : seen) {
+        const Eigen::Vector3d c = f.T_world_camera.inverse() * p;
+        if (c.z() < 0.05) continue;
+        const int u = int(std::floor(K.fx * c.x() / c.z() + K.cx + 0.5)), v = int(std::floor(K.fy * c.y() / c.z() + K.cy + 0.5));
+        if (u < 0 || v < 0 || u >= K.width || v >= K.height) continue;
+        if (std::abs(f.depth_m(u, v) - c.z()) < vs) {
+          observed[size_t(i)] = true;
+          break;
+        }
+      }
+    }
+    size_t num_observed = 0;
+    for (bool o : observed) num_observed += o;
+    std::printf("observed truth: %.1f %% of the truth's %d samples\n", 100.0 * num_observed / observed.size(), samples);
     std::printf("%-10s %10s %12s %12s %10s %10s %8s %10s %10s %8s\n", "method", "triangles", "acc mean mm", "acc med mm",
                 "prec@1v", "rec@1v", "F@1v", "prec@2v", "rec@2v", "F@2v");
     const auto row = [&](const char* name, const open3d::geometry::TriangleMesh& mesh, const open3d::geometry::PointCloud& pts,
@@ -142,8 +171,9 @@ int main(int argc, char** argv) {
       std::printf("%-10s %10zu %12.2f %12.2f %10.4f %10.4f %8.4f %10.4f %10.4f %8.4f\n", name, mesh.triangles_.size(),
                   1e3 * mean, 1e3 * median(accuracy), f[0][0], f[0][1], f[0][2], f[1][0], f[1][1], f[1][2]);
     };
-    row("semfuse", ours, *ours_pts, truth_to_ours);
-    row("open3d", *peer, *peer_pts, truth_to_peer);
+    row("semfuse", ours, *ours_pts, distancesTo(ours, *truth_pts));
+    row("carved", ours_carved, *carved_pts, distancesTo(ours_carved, *truth_pts));
+    row("open3d", *peer, *peer_pts, distancesTo(*peer, *truth_pts));
     // The two against each other, as the earlier comparison measured them.
     const std::vector<float> ours_to_peer = distancesTo(*peer, *ours_pts), peer_to_ours = distancesTo(ours, *peer_pts);
     const double p = fraction(ours_to_peer, vs), r = fraction(peer_to_ours, vs);

@@ -65,8 +65,8 @@ void runFuse(const FuseArgs& a, const std::string& command_line) {
       dataset, opt, {command_line, a.format}, staging.path().string(), progress.callbacks());
   staging.commit();
   if (!a.quiet)
-    std::fprintf(stderr, "wrote %s: volumes.npz, %zu meshes, summary.json, index.html (%.2f s)\n", a.out.c_str(),
-                 report.meshes, clock.seconds());
+    std::fprintf(stderr, "wrote %s: %s%zu mesh(es), summary.json, index.html (%.2f s)\n", a.out.c_str(),
+                 report.dense_outputs ? "volumes.npz, " : "", report.meshes, clock.seconds());
 }
 
 }  // namespace
@@ -78,14 +78,18 @@ void registerFuseCommand(CLI::App& app) {
               "their uniform average, argmin labels, meshes");
   cmd->footer(R"(Outputs (in --out): volumes.npz (tsdf, weight, labels, data_term and per-sensor
 volumes, NumPy order [z, y, x(, label)]), mesh_tsdf.ply, one watertight mesh_<class>.ply per
-class, summary.json. See docs/outputs.md.
+class, summary.json, index.html. Fusion is sparse (8^3 voxel blocks where the frames put data)
+and unbounded unless --bounds or the dataset gives a box: nothing observed is cut off. A scene
+whose dense grid would not fit in half the memory gets mesh_tsdf.ply (meshed from the blocks)
+and the summary only. See docs/outputs.md.
 
 Examples:
   semfuse fuse --out out/room                                  # built-in analytic room
   semfuse fuse --dataset ../shared/data/7scenes-50 --voxel-size 0.02 --out out/7scenes
   semfuse fuse --dataset scans/scene0000_00.sens --format scannet --out out/scannet
   semfuse fuse --dataset sim/scene_0000 --sensors kinect,stereo-sgbm --out out/sim0
-  semfuse fuse --dataset tum/rgbd_dataset_freiburg1_desk --bounds -2,-2,-1,2,2,2 --out out/tum)");
+  semfuse fuse --dataset tum/rgbd_dataset_freiburg1_desk --bounds -2,-2,-1,2,2,2 --out out/tum
+  semfuse fuse --dataset sim/floor/scene_0000 --voxel-size 0.02 --out out/floor  # a 25 m floor)");
   cmd->add_option("--dataset,-d", args->dataset,
                   "Dataset directory (native, 7-Scenes, TUM, ScanNet export), a ScanNet .sens "
                   "file, or builtin:room")
@@ -115,7 +119,7 @@ Examples:
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--features", args->features,
-                "Also extract the 13 per-voxel sensor features (sensor_<name>_features in volumes.npz)");
+                "Also extract the 15 per-voxel sensor features (sensor_<name>_features in volumes.npz)");
   cmd->add_flag("--force", args->force, "Replace --out if it exists");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress output");
   cmd->callback([args, cmd] {

@@ -48,7 +48,7 @@ int32_t BlockVolume::allocate(const Eigen::Vector3i& coords) {
 void BlockVolume::allocateSurface(int32_t slot) {
   VoxelBlock& b = block(slot);
   if (b.surface) return;
-  const size_t n = size_t(kBlockVoxels) * (num_labels_ + 1);
+  const size_t n = size_t(kBlockVoxels) * (num_labels_ + 2);
   b.surface = zeros<float>(n);
   std::fill_n(b.surface.get(), kBlockVoxels, truncation_m_);
   ++surface_blocks_;
@@ -57,8 +57,8 @@ void BlockVolume::allocateSurface(int32_t slot) {
 void BlockVolume::releaseUnused(size_t first, const std::vector<int32_t>& new_surfaces) {
   for (int32_t s : new_surfaces) {
     VoxelBlock& b = block(s);
-    const float* weight = b.surface.get() + kBlockVoxels;
-    if (std::all_of(weight, weight + kBlockVoxels, [](float w) { return w == 0.f; })) {
+    const float* band = b.surface.get() + VoxelBlock::kBand;
+    if (std::all_of(band, band + kBlockVoxels, [](float w) { return w == 0.f; })) {
       b.surface.reset();
       --surface_blocks_;
     }
@@ -124,8 +124,8 @@ SemanticVolume BlockVolume::semantic(const Grid& grid) const {
     float* f = &out.data_term[idx * K];
     float band = 0;
     if (b.surface) {
-      band = b.surface[kBlockVoxels + local];
-      std::copy_n(&b.surface[2 * kBlockVoxels + size_t(local) * (K - 1)], K - 1, f);
+      band = b.surface[VoxelBlock::kBand + local];
+      std::copy_n(&b.surface[VoxelBlock::kClasses + size_t(local) * (K - 1)], K - 1, f);
     }
     f[K - 1] = -free_space_cost_ * (static_cast<float>(n) - band);
   });
@@ -136,8 +136,8 @@ TsdfVolume BlockVolume::tsdf(const Grid& grid) const {
   TsdfVolume out(grid, truncation_m_);
   forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) {
     if (!b.surface) return;
-    out.tsdf[idx] = b.surface[local];
-    out.weight[idx] = b.surface[kBlockVoxels + local];
+    out.tsdf[idx] = b.surface[VoxelBlock::kTsdf + local];
+    out.weight[idx] = b.surface[VoxelBlock::kWeight + local];
   });
   return out;
 }

@@ -16,14 +16,16 @@ namespace semfuse::core {
 /// The storage of one allocated block, in tiers so that the large free-space interior of a scene
 /// costs 4 bytes per voxel:
 /// * `count`, always: the observations n_s of each voxel (band and free space);
-/// * `surface`, once the band reached the block: per voxel the TSDF, its weight (= the band
-///   observations) and the K − 1 class sums of the data term, laid out as [tsdf × 512,
-///   weight × 512, classes × 512 × (K − 1), label fastest];
+/// * `surface`, once the band reached the block: per voxel the TSDF, its weight, the band
+///   observations and the K − 1 class sums of the data term, laid out as [tsdf × 512,
+///   weight × 512, band × 512, classes × 512 × (K − 1), label fastest];
 /// * `features` and `ncc_count`, with features: the FeatureVolume sums of every voxel.
 /// The free-space channel of the data term is not stored: every observation is either in the
-/// band (it adds 1 to the weight) or in front of it (it adds −free_space_cost to the free
-/// channel), so that channel is −free_space_cost · (count − weight), exactly.
+/// band or in front of it (where it adds −free_space_cost to the free channel), so that channel
+/// is −free_space_cost · (count − band), exactly. (The TSDF weight equals the band observations
+/// unless free space carves the TSDF, IntegratorOptions::carve_free_space.)
 struct VoxelBlock {
+  static constexpr int kTsdf = 0, kWeight = kBlockVoxels, kBand = 2 * kBlockVoxels, kClasses = 3 * kBlockVoxels;
   std::unique_ptr<uint32_t[]> count;
   std::unique_ptr<float[]> surface;
   std::unique_ptr<float[]> features;
@@ -64,7 +66,7 @@ class BlockVolume {
   uint64_t bytes() const;
   /// Bytes of one block's tiers.
   static uint64_t countBytes() { return kBlockVoxels * sizeof(uint32_t); }
-  uint64_t surfaceBytes() const { return uint64_t(kBlockVoxels) * (num_labels_ + 1) * sizeof(float); }
+  uint64_t surfaceBytes() const { return uint64_t(kBlockVoxels) * (num_labels_ + 2) * sizeof(float); }
   uint64_t featureBytes() const { return uint64_t(kBlockVoxels) * (kNumFeatures * sizeof(float) + sizeof(uint32_t)); }
 
   /// The voxel box [lo, hi) of the allocated blocks; false when nothing was observed.

@@ -36,6 +36,7 @@ struct DenseLayout {
   uint32_t* count;
   float* tsdf;  // null without TSDF output
   float* weight;
+  float* band = nullptr;  // not kept: the free channel is stored
   int stride;  // K
 
   Eigen::Vector3d center(int i, int j, int k) const { return grid->voxelCenter(i, j, k); }
@@ -52,6 +53,7 @@ struct BlockLayout {
   uint32_t* count;
   float* tsdf;
   float* weight;
+  float* band;  // band observations, from which the free channel is derived
   int stride;  // K − 1
 
   Eigen::Vector3d center(int i, int j, int k) const { return lattice->voxelCenter({i, j, k}); }
@@ -65,7 +67,18 @@ struct BandOptions {
   float band;
   float inv_band;
   float free_cost;
+  bool carve;
 };
+
+/// IntegratorOptions::carve_free_space: a voxel of a surface block seen in front of the band
+/// takes the truncated +δ into its TSDF average.
+template <typename Layout>
+inline void carve(const Layout& vol, const BandOptions& o, int64_t idx) {
+  if (!vol.weight) return;  // a block the band never reached: no TSDF kept there
+  const float w = vol.weight[idx];
+  vol.tsdf[idx] = (vol.tsdf[idx] * w + o.band) / (w + 1.f);
+  vol.weight[idx] = w + 1.f;
+}
 
 /// Updates the voxels [lo, hi) (in the layout's voxel coordinates) for one frame. Templated on
 /// the label source, on which outputs are present and on the storage so that the per-voxel
@@ -106,6 +119,7 @@ int64_t integrateBox(const Layout& vol, const FrameView& f, const BandOptions& o
             vol.tsdf[idx] = (vol.tsdf[idx] * w + sd) / (w + 1.f);
             vol.weight[idx] = w + 1.f;
           }
+          if constexpr (!Layout::kStoresFree) vol.band[idx] += 1.f;
           if constexpr (kSemantic) {
             float* fv = vol.data_term + idx * vol.stride;
             const float s = sd * o.inv_band;
@@ -125,6 +139,7 @@ int64_t integrateBox(const Layout& vol, const FrameView& f, const BandOptions& o
           }
         } else if constexpr (kSemantic) {
           if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
+          if constexpr (kTsdf) if (o.carve) carve(vol, o, idx);
         } else {
           continue;  // plain TSDF: free space is not recorded
         }
@@ -146,6 +161,7 @@ int64_t integrateFreeBox(const Layout& vol, const BandOptions& o, const Eigen::V
       const int64_t row = vol.rowStart(lo.x(), j, k);
       for (int64_t idx = row; idx < row + (hi.x() - lo.x()); ++idx) {
         if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
+        if (o.carve && vol.tsdf) carve(vol, o, idx);
         ++vol.count[idx];
       }
     }
@@ -248,14 +264,17 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   const core::Grid& grid = semantic ? semantic->grid : tsdf->grid;
   const int K = semantic ? semantic->num_labels : 0;
   if (semantic && K < 2) throw std::invalid_argument(std::string(fn) + ": need K >= 2 labels");
+  if (options_.carve_free_space)
+    throw std::invalid_argument(std::string(fn) + ": carving free space needs voxel blocks (a MultiSensorFuser)");
   const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, options_);
   const float band = static_cast<float>(bandMetres(grid.voxel_size_m));
-  const BandOptions o{K, band, 1.f / band, options_.free_space_cost};
+  const BandOptions o{K, band, 1.f / band, options_.free_space_cost, options_.carve_free_space};
   const DenseLayout vol{&grid,
                         semantic ? semantic->data_term.data() : nullptr,
                         semantic ? semantic->count.data() : nullptr,
                         tsdf ? tsdf->tsdf.data() : nullptr,
                         tsdf ? tsdf->weight.data() : nullptr,
+                        nullptr,
                         K};
   const BoxFn<DenseLayout> box_fn = selectBoxFn<DenseLayout>(p.source, semantic != nullptr, tsdf != nullptr);
 
@@ -378,7 +397,7 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, con
   const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, options_);
   const core::VoxelLattice& lattice = volume->lattice();
   const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
-  const BandOptions o{K, band, 1.f / band, options_.free_space_cost};
+  const BandOptions o{K, band, 1.f / band, options_.free_space_cost, options_.carve_free_space};
   const BoxFn<BlockLayout> box_fn = selectBoxFn<BlockLayout>(p.source, true, true);
   if (!blocks.culler && !blocks.slots.empty())
     throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
@@ -398,10 +417,11 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, con
     float* surface = b.surface.get();
     const BlockLayout vol{&lattice,
                           first,
-                          surface ? surface + 2 * core::kBlockVoxels : nullptr,
+                          surface ? surface + core::VoxelBlock::kClasses : nullptr,
                           b.count.get(),
-                          surface,
-                          surface ? surface + core::kBlockVoxels : nullptr,
+                          surface ? surface + core::VoxelBlock::kTsdf : nullptr,
+                          surface ? surface + core::VoxelBlock::kWeight : nullptr,
+                          surface ? surface + core::VoxelBlock::kBand : nullptr,
                           K - 1};
     culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
       visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());

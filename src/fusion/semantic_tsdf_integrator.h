@@ -22,6 +22,13 @@ struct IntegratorOptions {
   /// Depth measurements outside [min_depth_m, max_depth_m] are ignored (max 0 = no limit).
   double min_depth_m = 0.05;
   double max_depth_m = 0;
+  /// Free space carves the TSDF: a voxel of a block holding a surface (core::VoxelBlock's
+  /// surface tier) that a frame sees in front of the band takes the truncated +δ into its TSDF
+  /// average — the rule of KinectFusion, and of Open3D within its allocated blocks — so that
+  /// later views remove surfaces left by earlier ones and grazing views close zero crossings.
+  /// The semantic data term keeps its own rule either way. Voxel blocks only (dense integration
+  /// throws).
+  bool carve_free_space = false;
 };
 
 /// A box [lo, hi) of lattice voxels.

@@ -123,7 +123,7 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
                           {"write_volumes", write_s}, {"total", total.seconds()}};
   io::writeSummary(dir, summary);
   writeReport(dir);
-  return {fuser.grid(), meshes.size()};
+  return {fuser.grid(), meshes.size(), dense};
 }
 
 }  // namespace semfuse::pipeline

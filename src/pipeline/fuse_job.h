@@ -20,6 +20,7 @@ struct JobInfo {
 struct FuseReport {
   core::Grid grid;
   size_t meshes = 0;
+  bool dense_outputs = true;  ///< volumes.npz and the class meshes were written (the grid fit)
 };
 
 /// Fuses `dataset` with `options` and writes volumes.npz, mesh_tsdf.ply, one mesh_<class>.ply
