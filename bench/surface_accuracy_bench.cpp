@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
 
     fusion::IntegratorOptions opt;
     opt.band_voxels = 2.0;
+    opt.carve_free_space = false;
     fusion::IntegratorOptions carving = opt;
     carving.carve_free_space = true;
     const core::VoxelLattice lattice{Eigen::Vector3d::Zero(), vs};

@@ -80,7 +80,10 @@ int main(int argc, char** argv) {
       fusion::IntegratorOptions opt;
       opt.band_voxels = 2.0;
       opt.max_depth_m = max_depth_m;
-      const fusion::SemanticTsdfIntegrator integrator(opt);
+      // Dense volumes do not carve free space into the TSDF; the blocks (as `fuse`) do.
+      fusion::IntegratorOptions dense_opt = opt;
+      dense_opt.carve_free_space = false;
+      const fusion::SemanticTsdfIntegrator integrator(dense_opt);
       // Sparse fusion as `semfuse fuse` runs it; its box is the dense rows' grid.
       std::vector<double> blocks_t;
       core::Grid grid;
@@ -132,7 +135,7 @@ int main(int argc, char** argv) {
       std::printf("%-8.3f %-16s %10.3f %10.1f   (%.2fx plain TSDF)\n", vs, "semantic+tsdf",
                   median(semantic_t), frames.size() / median(semantic_t), median(semantic_t) / a);
       std::printf("%-8.3f %-16s %10.3f %10.1f   (%.2fx plain TSDF, %.2fx open3d; %zu blocks = %.1f%% of the box)\n", vs,
-                  "blocks sem+tsdf", median(blocks_t), frames.size() / median(blocks_t), median(blocks_t) / a,
+                  "blocks, carving", median(blocks_t), frames.size() / median(blocks_t), median(blocks_t) / a,
                   b / median(blocks_t), num_blocks, 100.0 * num_blocks * core::kBlockVoxels / grid.numVoxels());
       std::printf("%-8.3f %-16s %10.3f %10.1f   (%.2fx plain TSDF)\n", vs, "features (d,g)",
                   median(feature_t), frames.size() / median(feature_t), median(feature_t) / a);

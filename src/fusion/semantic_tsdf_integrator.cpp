@@ -264,8 +264,9 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   const core::Grid& grid = semantic ? semantic->grid : tsdf->grid;
   const int K = semantic ? semantic->num_labels : 0;
   if (semantic && K < 2) throw std::invalid_argument(std::string(fn) + ": need K >= 2 labels");
-  if (options_.carve_free_space)
-    throw std::invalid_argument(std::string(fn) + ": carving free space needs voxel blocks (a MultiSensorFuser)");
+  if (options_.carve_free_space && semantic && tsdf)
+    throw std::invalid_argument(std::string(fn) + ": carving free space into the TSDF needs voxel blocks "
+                                "(MultiSensorFuser); set IntegratorOptions::carve_free_space = false for dense volumes");
   const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, options_);
   const float band = static_cast<float>(bandMetres(grid.voxel_size_m));
   const BandOptions o{K, band, 1.f / band, options_.free_space_cost, options_.carve_free_space};

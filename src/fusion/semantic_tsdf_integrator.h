@@ -26,9 +26,10 @@ struct IntegratorOptions {
   /// surface tier) that a frame sees in front of the band takes the truncated +δ into its TSDF
   /// average — the rule of KinectFusion, and of Open3D within its allocated blocks — so that
   /// later views remove surfaces left by earlier ones and grazing views close zero crossings.
-  /// The semantic data term keeps its own rule either way. Voxel blocks only (dense integration
-  /// throws).
-  bool carve_free_space = false;
+  /// The semantic data term keeps its own rule either way. On by default, as measured against
+  /// the truth (docs/benchmarks.md: F-score at one voxel 0.954 → 0.964). Voxel blocks only:
+  /// dense integration of both a semantic volume and a TSDF needs it off (it throws otherwise).
+  bool carve_free_space = true;
 };
 
 /// A box [lo, hi) of lattice voxels.

@@ -100,4 +100,5 @@ inline std::vector<core::Frame> boxViews(const core::PinholeIntrinsics& K, int n
   return frames;
 }
 
+
 }  // namespace semfuse::test

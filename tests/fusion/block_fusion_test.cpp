@@ -34,6 +34,13 @@ std::vector<core::Frame> boxViews(const core::PinholeIntrinsics& K, int n) {
 
 core::VoxelLattice latticeOf(const core::Grid& grid) { return {grid.origin_m, grid.voxel_size_m}; }
 
+// Dense volumes cannot carve free space into the TSDF, so the comparisons run without.
+IntegratorOptions withoutCarving() {
+  IntegratorOptions o;
+  o.carve_free_space = false;
+  return o;
+}
+
 struct Dense {
   core::SemanticVolume semantic;
   core::TsdfVolume tsdf;
@@ -43,15 +50,15 @@ struct Dense {
 Dense fuseDense(const std::vector<core::Frame>& frames, const core::PinholeIntrinsics& K, const core::Grid& grid) {
   Dense d{core::SemanticVolume(grid, kLabels), core::TsdfVolume(grid, 0.04f), core::FeatureVolume(grid)};
   for (const auto& f : frames) {
-    SemanticTsdfIntegrator().integrate(f, K, &d.semantic, &d.tsdf);
+    SemanticTsdfIntegrator(withoutCarving()).integrate(f, K, &d.semantic, &d.tsdf);
     FeatureExtractor().extract(f, K, 0, &d.features);
   }
   return d;
 }
 
 void fuseBlocks(const std::vector<core::Frame>& frames, const core::PinholeIntrinsics& K, core::BlockVolume* volume,
-                const VoxelBox* crop = nullptr) {
-  const SemanticTsdfIntegrator integrator;
+                const VoxelBox* crop = nullptr, const IntegratorOptions& options = withoutCarving()) {
+  const SemanticTsdfIntegrator integrator(options);
   const FeatureExtractor extractor;
   for (const auto& f : frames) {
     const FrameBlocks blocks = integrator.allocate(f, K, volume, crop);
@@ -146,6 +153,47 @@ TEST(BlockFusion, ResultIsIndependentOfThreadCount) {
   EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
   EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
   EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+}
+
+// A wall seen at 1 m, then twice at 1.3 m (moved, or a misaligned earlier view): carving free
+// space removes the stale surface from the TSDF; the semantic data term does not change.
+TEST(BlockFusion, CarvingFreeSpaceRemovesAStaleSurfaceFromTheTsdfOnly) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::Grid grid = core::Grid::fromBounds({-0.3, -0.2, 0.6}, {0.3, 0.2, 1.4}, 0.02);
+  std::vector<core::Frame> frames(3);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    frames[i].depth_m = core::DepthImage(K.width, K.height, 1, i == 0 ? 1.0f : 1.3f);
+    frames[i].labels = core::LabelImage(K.width, K.height, 1, 0);
+  }
+  IntegratorOptions carving;
+  carving.carve_free_space = true;
+  core::BlockVolume plain(latticeOf(grid), kLabels, 0.04f, 0.5f), carved(latticeOf(grid), kLabels, 0.04f, 0.5f);
+  fuseBlocks(frames, K, &plain);
+  fuseBlocks(frames, K, &carved, nullptr, carving);
+  const core::TsdfVolume tp = plain.tsdf(grid), tc = carved.tsdf(grid);
+  const int i = grid.dims.x() / 2, j = grid.dims.y() / 2;
+  const int k_old = static_cast<int>(std::lround((1.01 - grid.origin_m.z()) / 0.02));  // just behind the old wall
+  const int64_t v = grid.index(i, j, k_old);
+  ASSERT_NEAR(grid.voxelCenter(i, j, k_old).z(), 1.01, 1e-9);
+  EXPECT_EQ(tp.weight[v], 1.f);  // without: only the first view's −1 cm there
+  EXPECT_NEAR(tp.tsdf[v], -0.01f, 1e-6);
+  EXPECT_EQ(tc.weight[v], 3.f);  // with: the later views' +δ averaged in
+  EXPECT_NEAR(tc.tsdf[v], (-0.01f + 2 * 0.04f) / 3, 1e-6);
+  // No zero crossing left near 1 m along the centre ray; the new one at 1.3 m in both.
+  int crossings_plain = 0, crossings_carved = 0;
+  for (int k = 0; k + 1 < grid.dims.z(); ++k) {
+    const int64_t a = grid.index(i, j, k), b = grid.index(i, j, k + 1);
+    if (tp.weight[a] > 0 && tp.weight[b] > 0 && (tp.tsdf[a] > 0) != (tp.tsdf[b] > 0)) ++crossings_plain;
+    if (tc.weight[a] > 0 && tc.weight[b] > 0 && (tc.tsdf[a] > 0) != (tc.tsdf[b] > 0)) ++crossings_carved;
+  }
+  EXPECT_EQ(crossings_plain, 2);
+  EXPECT_EQ(crossings_carved, 1);
+  EXPECT_EQ(plain.semantic(grid).data_term, carved.semantic(grid).data_term);
+  EXPECT_EQ(plain.semantic(grid).count, carved.semantic(grid).count);
+  // Dense volumes cannot carve.
+  core::SemanticVolume sem(grid, kLabels);
+  core::TsdfVolume tsdf(grid, 0.04f);
+  EXPECT_THROW(SemanticTsdfIntegrator(carving).integrate(frames[0], K, &sem, &tsdf), std::invalid_argument);
 }
 
 TEST(BlockFusion, DenseBoxesMustLieOnTheLattice) {

@@ -11,6 +11,13 @@ namespace {
 
 using test::tinyCamera;
 
+/// Dense volumes cannot carve free space into the TSDF (that needs voxel blocks).
+IntegratorOptions denseOptions() {
+  IntegratorOptions o;
+  o.carve_free_space = false;
+  return o;
+}
+
 // Camera at the origin looking along +z (camera frame = world frame); the plane z = 1 m gives
 // a constant depth image of exactly 1 m.
 struct PlaneSetup {
@@ -119,7 +126,7 @@ TEST(SemanticTsdfIntegrator, InvalidDepthPixelsLeaveVoxelsUnobserved) {
   s.frame.depth_m = core::DepthImage(s.K.width, s.K.height, 1, 0.f);
   core::SemanticVolume sem(s.grid, 2);
   core::TsdfVolume tsdf(s.grid, 0.04f);
-  const IntegrationStats stats = SemanticTsdfIntegrator().integrate(s.frame, s.K, &sem, &tsdf);
+  const IntegrationStats stats = SemanticTsdfIntegrator(denseOptions()).integrate(s.frame, s.K, &sem, &tsdf);
   EXPECT_EQ(stats.voxels_updated, 0);
   EXPECT_EQ(stats.blocks_processed, 0);
   for (uint32_t c : sem.count) ASSERT_EQ(c, 0u);
@@ -215,9 +222,9 @@ TEST(SemanticTsdfIntegrator, ResultIsIndependentOfThreadCount) {
   core::TsdfVolume ta(grid, 0.04f), tb(grid, 0.04f);
   const int threads = omp_get_max_threads();
   omp_set_num_threads(1);
-  for (const auto& f : frames) SemanticTsdfIntegrator().integrate(f, K, &a, &ta);
+  for (const auto& f : frames) SemanticTsdfIntegrator(denseOptions()).integrate(f, K, &a, &ta);
   omp_set_num_threads(std::max(2, threads));
-  for (const auto& f : frames) SemanticTsdfIntegrator().integrate(f, K, &b, &tb);
+  for (const auto& f : frames) SemanticTsdfIntegrator(denseOptions()).integrate(f, K, &b, &tb);
   omp_set_num_threads(threads);
   EXPECT_EQ(a.data_term, b.data_term);
   EXPECT_EQ(a.count, b.count);
