@@ -9,6 +9,13 @@ data="$here/../shared/data/7scenes-50"
 echo "== TSDF integration: semfuse vs Open3D ScalableTSDFVolume =="
 "$build_dir/bench/bench_tsdf_integration" "$data" --repeats "${REPEATS:-5}"
 echo
+echo "== Sparse fusion at scale: a 1000-frame 640x480 kinect sequence, whole process and accuracy against the truth =="
+seq="$(mktemp -d)"
+"$build_dir/apps/semfuse/semfuse" simulate --scenes 1 --frames 1000 --sensors kinect:640x480 --seed 11 --split 0,0,1 -q --out "$seq/sim"
+BUILD="$build_dir" "$here/bench/fuse_process.sh" "$seq/sim/scene_0000" kinect 0.02
+"$build_dir/bench/bench_surface_accuracy" "$seq/sim/scene_0000" --voxel-size 0.02
+rm -rf "$seq"
+echo
 echo "== Simulator: 3 sensors x 100 frames at 320x240 =="
 "$build_dir/bench/bench_simulate" --frames 100 --repeats "${REPEATS:-3}"
 echo
