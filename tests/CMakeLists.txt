@@ -11,7 +11,8 @@ target_link_libraries(semfuse_test_common PUBLIC semfuse_core GTest::gtest)
 target_compile_definitions(semfuse_test_common PUBLIC
   SEMFUSE_TEST_DATA_DIR="${SEMFUSE_TEST_DATA_DIR}"
   SEMFUSE_CLI_PATH="$<TARGET_FILE:semfuse>"
-  SEMFUSE_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+  SEMFUSE_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
+  SEMFUSE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 # One test executable per module: tests/<module>/*_test.cpp.
 function(semfuse_module_tests module)

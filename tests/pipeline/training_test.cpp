@@ -255,31 +255,34 @@ double rocAuc(const std::vector<float>& score, const std::vector<uint8_t>& posit
   return (rank_sum - pos * (pos + 1) / 2) / (pos * neg);
 }
 
-// The noisy sensor's learned confidence ranks its outlier voxels below the rest where the
-// confidence acts. An outlier voxel is one where at least half of the noisy sensor's
-// observations (band or free space) came through outlier pixels. The fused data term is
-// Σ c_s f_s / Σ c_s (docs/method.md §4): where one sensor alone observes a voxel its confidence
-// cancels, so only voxels that the clean sensor observes too are scored.
-//
-// Disabled: a 15-step training from scratch does not learn it. Measured on this fixture: AUC
-// 0.47 over the 14 116 co-observed voxels (30 outlier voxels) with the default trajectories and
-// surface crops, 0.53 with the earlier level views and uniform crops. The AUC of 0.89 this test
-// once asserted was over all observed voxels, 88 % of whose outlier voxels the noisy sensor
-// alone sees — where the confidence has no effect and its value follows whatever the features
-// extrapolate to (with the default trajectories it is 0.12: higher there). To be asserted
-// against the shipped kinect + noisy-kinect learned model (docs/results.md).
-TEST_F(TrainerTest, DISABLED_LearnedConfidenceIsLowAtTheCorruptedSensorsOutlierVoxels) {
-  TrainingOptions o = options({"kinect", "noisy-kinect"}, 15);
-  o.fusion = SensorFusion::kLearned;
-  o.features = FeatureSelection::parse("d,g");
-  Trainer trainer = train(o);
-  trainer.run((dir_->path() / "confidence.pt").string());
-  const core::SceneVolumes volumes = fused({"kinect", "noisy-kinect"}, true);
-  const Reconstruction r = trainer.model().reconstruct(volumes);
+// The shipped kinect + noisy-kinect learned model's confidence ranks the noisy sensor's outlier
+// voxels below the rest, where the confidence acts: on voxels the clean sensor observes too (the
+// fused data term is Σ c_s f_s / Σ c_s, docs/method.md §4, so where one sensor alone observes a
+// voxel its confidence cancels). An outlier voxel is one where at least half of the noisy
+// sensor's observations (band or free space) came through outlier pixels, by the simulator's
+// per-frame outlier masks. Measured: AUC 0.948 on this room (0.949 on a campaign test room);
+// the earlier learned model without feature group o (d, g only) scores 0.513 here and fails.
+TEST(ShippedLearnedModel, ConfidenceIsLowAtTheNoisySensorsOutlierVoxels) {
+  test::TempDir dir;
+  sim::SimulationOptions so;
+  so.seed = 7;
+  so.frames = 40;
+  so.sensors = {"kinect", "noisy-kinect"};
+  so.split = {1, 0, 0};
+  fs::create_directories(dir / "data");
+  simulateToDirectory(so, (dir / "data").string(), false);
+  const std::string room = (dir / "data" / "scene_0000").string();
+  const ReconstructionModel model = ReconstructionModel::load(std::string(SEMFUSE_MODELS_DIR) + "/kinect+noisy-kinect.learned.pt");
+  ASSERT_EQ(model.config().fusion, SensorFusion::kLearned);
+  ModelInputSettings s;
+  s.voxel_size_m = model.config().voxel_size_m;
+  s.features = true;
+  const core::SceneVolumes volumes = fuseModelInput(io::openDataset(room), {"kinect", "noisy-kinect"}, s);
+  const Reconstruction r = model.reconstruct(volumes);
 
-  // The noisy sensor's frames split by the simulator's per-frame outlier masks into an
-  // outliers-only and an inliers-only sensor: every observation belongs to exactly one.
-  core::Dataset ds = io::openDataset(scene());
+  // The noisy sensor's frames split by the outlier masks into an outliers-only and an
+  // inliers-only sensor: every observation belongs to exactly one.
+  core::Dataset ds = io::openDataset(room);
   const core::SensorStream noisy = ds.sensor("noisy-kinect");  // a copy: ds.sensors grows below
   auto masked = [&](const std::string& name, bool keep_outliers) {
     core::SensorInfo info = noisy.info();
@@ -318,10 +321,10 @@ TEST_F(TrainerTest, DISABLED_LearnedConfidenceIsLowAtTheCorruptedSensorsOutlierV
   }
   EXPECT_EQ(partitioned, observed);
   const size_t positives = std::count(is_outlier.begin(), is_outlier.end(), 1);
-  ASSERT_GT(positives, 20u);
+  ASSERT_GT(positives, 100u);
   const double auc = rocAuc(score, is_outlier);
   std::printf("confidence ROC AUC %.4f over %zu co-observed voxels (%zu outlier voxels)\n", auc, score.size(), positives);
-  EXPECT_GE(auc, 0.8);
+  EXPECT_GE(auc, 0.85);
 }
 
 }  // namespace
