@@ -3,13 +3,16 @@
 #include "core/memory.h"
 #include "fusion/labelling.h"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <cmath>
+#include <deque>
+#include <future>
+#include <limits>
+#include <stdexcept>
 #include <tuple>
 #include <unordered_set>
-#include <cmath>
-#include <limits>
-#include <future>
-#include <stdexcept>
 
 namespace semfuse::fusion {
 
@@ -75,14 +78,23 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   if (frame_step < 1) throw std::invalid_argument("integrateStream: the frame step must be at least 1");
   end = std::min(end, stream.size());
   const size_t used = first < end ? (end - first + frame_step - 1) / frame_step : 0;
-  // Decode the next frame while this one is integrated: loading (PNG decoding) costs about as
-  // much as integrating.
-  std::future<core::Frame> next;
-  if (used > 0) next = std::async(std::launch::async, [&stream, first] { return stream.load(first); });
+  // Decode the next frames while this one is integrated, one per core: loading (PNG decoding
+  // of depth, labels and intensity) costs more than integrating. At most that many frames are
+  // held, so memory stays bounded for any sequence length.
+  const size_t ahead = std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
+  std::deque<std::future<core::Frame>> next;
+  size_t launched = 0;
+  const auto launch = [&] {
+    while (launched < used && next.size() < ahead) {
+      next.push_back(std::async(std::launch::async, [&stream, i = first + launched * frame_step] { return stream.load(i); }));
+      ++launched;
+    }
+  };
+  launch();
   for (size_t n = 0; n < used; ++n) {
-    const core::Frame frame = next.get();
-    if (n + 1 < used)
-      next = std::async(std::launch::async, [&stream, i = first + (n + 1) * frame_step] { return stream.load(i); });
+    const core::Frame frame = next.front().get();
+    next.pop_front();
+    launch();
     integrate(sensor_index, frame, stream.info().intrinsics, stream.info().stereo_baseline_m);
     if (progress) progress(n + 1, used);
   }
