@@ -78,15 +78,18 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   if (frame_step < 1) throw std::invalid_argument("integrateStream: the frame step must be at least 1");
   end = std::min(end, stream.size());
   const size_t used = first < end ? (end - first + frame_step - 1) / frame_step : 0;
-  // Decode the next frames while this one is integrated, one per core: loading (PNG decoding
-  // of depth, labels and intensity) costs more than integrating. At most that many frames are
+  // Decode the next frames while this one is integrated, one per core, and only what fusion
+  // reads: loading (PNG decoding) costs more than integrating. At most that many frames are
   // held, so memory stays bounded for any sequence length.
   const size_t ahead = std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
+  const core::FrameParts parts = core::FrameParts::forFusion(features_);
   std::deque<std::future<core::Frame>> next;
   size_t launched = 0;
   const auto launch = [&] {
     while (launched < used && next.size() < ahead) {
-      next.push_back(std::async(std::launch::async, [&stream, i = first + launched * frame_step] { return stream.load(i); }));
+      next.push_back(std::async(std::launch::async, [&stream, parts, i = first + launched * frame_step] {
+        return stream.load(i, parts);
+      }));
       ++launched;
     }
   };

@@ -213,7 +213,7 @@ void checkPixelLabels(const core::LabelImage& labels, size_t num_classes, Fail&&
     }
 }
 
-core::Frame loadNativeFrame(const SensorLayout& s, size_t i) {
+core::Frame loadNativeFrame(const SensorLayout& s, size_t i, const core::FrameParts& parts) {
   core::Frame f;
   const int w = s.width, h = s.height;
   f.depth_m = s.float_depth
@@ -221,9 +221,9 @@ core::Frame loadNativeFrame(const SensorLayout& s, size_t i) {
                   : readDepthPng((s.folder / "depth" / frameFileName(i, ".png")).string(),
                                  s.depth_scale, w, h);
   auto present = [&](Channel c) { return s.present[static_cast<int>(c)]; };
-  if (present(Channel::kIntensity))
+  if (parts.images && present(Channel::kIntensity))
     f.intensity = readGrayImage(channelPath(s, Channel::kIntensity, i), w, h);
-  if (present(Channel::kColor)) f.color = readColorImage(channelPath(s, Channel::kColor, i), w, h);
+  if (parts.images && present(Channel::kColor)) f.color = readColorImage(channelPath(s, Channel::kColor, i), w, h);
   if (present(Channel::kLabels)) {
     const std::string path = channelPath(s, Channel::kLabels, i);
     f.labels = readLabelPng(path, w, h);
@@ -232,9 +232,9 @@ core::Frame loadNativeFrame(const SensorLayout& s, size_t i) {
   }
   if (present(Channel::kLabelProbs))
     f.label_probs = readLabelProbs(channelPath(s, Channel::kLabelProbs, i), w, h, s.num_classes);
-  if (present(Channel::kRight))
+  if (parts.images && present(Channel::kRight))
     f.right_intensity = readGrayImage(channelPath(s, Channel::kRight, i), w, h);
-  if (present(Channel::kOutliers))
+  if (parts.outlier_mask && present(Channel::kOutliers))
     f.outlier_mask = readGrayImage(channelPath(s, Channel::kOutliers, i), w, h);
   return f;
 }
@@ -406,7 +406,9 @@ core::Dataset readNativeDataset(const std::string& dir) {
     std::vector<double> timestamps;
     std::vector<core::RigidTransform> poses;
     readTrajectory((layout->folder / kTrajectoryFile).string(), &timestamps, &poses);
-    core::SensorStream::Loader loader = [layout](size_t i) { return loadNativeFrame(*layout, i); };
+    core::SensorStream::Loader loader = [layout](size_t i, const core::FrameParts& parts) {
+      return loadNativeFrame(*layout, i, parts);
+    };
     dataset.sensors.emplace_back(info, std::move(timestamps), std::move(poses), std::move(loader));
   }
 

@@ -79,7 +79,7 @@ core::Dataset readNyuSscnet(const std::string& dir) {
   const core::RigidTransform pose = internal::readPoseFile((root / "pose.txt").string());
   const std::string labels_path = (root / "labels13.png").string();
   const int width = depth.width(), height = depth.height();
-  core::SensorStream::Loader load = [depth_path, labels_path, pose, width, height](size_t) {
+  core::SensorStream::SimpleLoader load = [depth_path, labels_path, pose, width, height](size_t) {
     core::Frame f;
     f.T_world_camera = pose;
     f.depth_m = readDepthPng(depth_path, kMillimetres, width, height);

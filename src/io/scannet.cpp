@@ -162,7 +162,7 @@ struct SensLayout {
 
 std::string frameName(size_t i) { return "frame " + std::to_string(i); }
 
-core::Frame loadSensFrame(const SensLayout& layout, size_t i) {
+core::Frame loadSensFrame(const SensLayout& layout, size_t i, const core::FrameParts& parts) {
   const SensFrame& f = layout.frames.at(i);
   SensFile file(layout.path);
   const int w = layout.depth_width, h = layout.depth_height;
@@ -193,7 +193,7 @@ core::Frame loadSensFrame(const SensLayout& layout, size_t i) {
   core::Frame frame;
   frame.depth_m = internal::depthFromU16(raw.data(), w, h, layout.depth_shift);
 
-  if (f.color_bytes > 0) {
+  if (parts.images && f.color_bytes > 0) {
     bytes.resize(f.color_bytes);
     file.seek(f.color_offset, frameName(i) + " colour");
     file.read(bytes.data(), bytes.size(), frameName(i) + " colour");
@@ -325,7 +325,9 @@ core::Dataset readScanNetSens(const std::string& sens_path) {
   info.model = "real";
   info.intrinsics = intrinsics;
   info.frame_rate_hz = kFrameRateHz;
-  core::SensorStream::Loader loader = [layout](size_t i) { return loadSensFrame(*layout, i); };
+  core::SensorStream::Loader loader = [layout](size_t i, const core::FrameParts& parts) {
+    return loadSensFrame(*layout, i, parts);
+  };
   return internal::makeRealDataset(
       fs::path(sens_path).stem().string(), sens_path,
       core::SensorStream(info, std::move(timestamps), std::move(poses), std::move(loader)));

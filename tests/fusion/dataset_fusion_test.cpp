@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace semfuse::fusion {
@@ -186,6 +187,50 @@ TEST(FuseDataset, FrameStepFusesEveryKthFrame) {
   for (uint32_t c : run.fuser->semantic(0).count) ASSERT_TRUE(c == 0 || c == 3);
   o.frame_step = 0;
   EXPECT_THROW(fuseDataset(ds, o), std::invalid_argument);
+}
+
+// Decoding costs more than integrating: fusion asks the readers for the intensity images only
+// when it extracts the features that read them, and never for the simulator's outlier masks.
+TEST(FuseDataset, AsksForTheImagesOnlyWhenExtractingFeaturesAndNeverForOutlierMasks) {
+  core::Dataset ds;
+  ds.labels.classes = {"wall"};
+  const core::Dataset wall = test::wallDataset(4);
+  struct Asked {
+    std::atomic<int> loads{0}, images{0}, outlier_masks{0};
+  };
+  auto asked = std::make_shared<Asked>();
+  const core::SensorStream& plain = wall.sensors[0];
+  std::vector<double> stamps;
+  std::vector<core::RigidTransform> poses;
+  for (size_t i = 0; i < plain.size(); ++i) stamps.push_back(plain.timestamp(i)), poses.push_back(plain.pose(i));
+  ds.sensors.emplace_back(plain.info(), stamps, poses,
+                          core::SensorStream::Loader([plain, asked](size_t i, const core::FrameParts& parts) {
+                            ++asked->loads;
+                            asked->images += parts.images;
+                            asked->outlier_masks += parts.outlier_mask;
+                            core::Frame f = plain.load(i);
+                            if (parts.images)
+                              f.intensity = core::GrayImage(f.depth_m.width(), f.depth_m.height(), 1, 128);
+                            return f;
+                          }));
+  DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  o.bounds_m = std::make_pair(Eigen::Vector3d(-1.5, -1, 0), Eigen::Vector3d(1.5, 1, 2.5));
+  fuseDataset(ds, o);
+  EXPECT_EQ(asked->loads.load(), 4);
+  EXPECT_EQ(asked->images.load(), 0);
+  EXPECT_EQ(asked->outlier_masks.load(), 0);
+
+  o.features = true;
+  fuseDataset(ds, o);
+  EXPECT_EQ(asked->loads.load(), 8);
+  EXPECT_EQ(asked->images.load(), 4);
+  EXPECT_EQ(asked->outlier_masks.load(), 0);
+
+  // Everything else (viewers, the Python module, the experiments) gets every part by default.
+  ds.sensors[0].load(0);
+  EXPECT_EQ(asked->images.load(), 5);
+  EXPECT_EQ(asked->outlier_masks.load(), 1);
 }
 
 }  // namespace

@@ -149,6 +149,19 @@ TEST(NativeDataset, WriteReadRoundTripsEverything) {
       expectSameImage(fb.label_probs, fa.label_probs, "label_probs");
     }
   }
+  // Asked for what fusion reads, the reader skips the images and the outlier masks.
+  for (const core::SensorStream& s : out.sensors) {
+    const core::Frame all = s.load(1), fused = s.load(1, core::FrameParts::forFusion(false));
+    expectSameImage(fused.depth_m, all.depth_m, "depth");
+    expectSameImage(fused.labels, all.labels, "labels");
+    expectSameImage(fused.label_probs, all.label_probs, "label_probs");
+    EXPECT_TRUE(fused.intensity.empty() && fused.color.empty() && fused.right_intensity.empty() &&
+                fused.outlier_mask.empty());
+    const core::Frame with_images = s.load(1, core::FrameParts::forFusion(true));
+    expectSameImage(with_images.intensity, all.intensity, "intensity");
+    expectSameImage(with_images.right_intensity, all.right_intensity, "right");
+  }
+  EXPECT_FALSE(out.sensors[0].load(1).intensity.empty());
   EXPECT_TRUE(out.sensors[1].load(0).color.empty());
   EXPECT_TRUE(out.sensors[0].load(0).right_intensity.empty());
   ASSERT_TRUE(out.ground_truth.has_value());

@@ -31,11 +31,12 @@ core::SensorStream makeRgbdFileStream(const std::string& name,
   info.frame_rate_hz = frame_rate_hz;
   auto shared = std::make_shared<const std::vector<RgbdFrameFiles>>(std::move(files));
   const int w = intrinsics.width, h = intrinsics.height;
-  core::SensorStream::Loader loader = [shared, w, h, depth_scale](size_t i) {
+  core::SensorStream::Loader loader = [shared, w, h, depth_scale](size_t i,
+                                                                   const core::FrameParts& parts) {
     const RgbdFrameFiles& f = shared->at(i);
     core::Frame frame;
     frame.depth_m = readDepthPng(f.depth, depth_scale, w, h);
-    if (!f.color.empty()) attachColor(frame, readColorImage(f.color), w, h);
+    if (parts.images && !f.color.empty()) attachColor(frame, readColorImage(f.color), w, h);
     return frame;
   };
   return core::SensorStream(std::move(info), std::move(timestamps), std::move(poses),
