@@ -4,7 +4,9 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <omp.h>
 #include <zip.h>
+#include <zlib.h>
 
 #include <cctype>
 #include <cerrno>
@@ -34,7 +36,10 @@ constexpr size_t kMagicSize = 6;
 constexpr size_t kAlignment = 64;  // numpy's ARRAY_ALIGN
 // Deflate level: volumes are tens to hundreds of MB, and level 1 is several times faster than
 // zlib's default 6 for a few percent larger files (the bulk is constant labels or noisy floats).
-constexpr uint32_t kDeflateLevel = 1;
+constexpr int kDeflateLevel = 1;
+// Entries are deflated in independent pieces of this many input bytes, in parallel: a fixed
+// size, so that the archive's bytes do not depend on the thread count.
+constexpr size_t kDeflatePiece = size_t(4) << 20;
 
 template <typename T>
 struct DtypeOf;
@@ -420,14 +425,136 @@ const float* MappedNpy::data() const {
   return reinterpret_cast<const float*>(static_cast<const uint8_t*>(map_) + header_.data_offset);
 }
 
+namespace {
+
+/// One archive entry, deflated: raw deflate data (no zlib or gzip wrapper), as zip stores it.
+struct DeflatedEntry {
+  std::string name;
+  uint64_t size = 0;  ///< uncompressed bytes
+  uint32_t crc = 0;
+  std::vector<uint8_t> data;
+};
+
+/// Deflates every entry, its pieces in parallel. Each piece is compressed on its own and ends on
+/// a byte boundary (a sync flush: an empty stored block) except the entry's last, which ends the
+/// stream, so that the concatenated pieces are one valid deflate stream; the CRCs combine.
+std::vector<DeflatedEntry> deflateEntries(const std::vector<std::pair<std::string, std::string>>& files) {
+  struct Piece {
+    size_t file, offset, size;
+    bool last;
+    std::vector<uint8_t> out;
+    uint32_t crc = 0;
+    int error = Z_OK;
+  };
+  std::vector<Piece> pieces;
+  for (size_t f = 0; f < files.size(); ++f) {
+    const size_t n = files[f].second.size();
+    for (size_t off = 0; off == 0 || off < n; off += kDeflatePiece)
+      pieces.push_back({f, off, std::min(kDeflatePiece, n - off), off + kDeflatePiece >= n, {}});
+  }
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t p = 0; p < int64_t(pieces.size()); ++p) {
+    Piece& piece = pieces[size_t(p)];
+    const auto* in = reinterpret_cast<const Bytef*>(files[piece.file].second.data()) + piece.offset;
+    piece.crc = uint32_t(crc32(0L, in, uInt(piece.size)));
+    z_stream z{};
+    piece.error = deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
+    if (piece.error != Z_OK) continue;
+    piece.out.resize(deflateBound(&z, uLong(piece.size)) + 16);
+    z.next_in = const_cast<Bytef*>(in);
+    z.avail_in = uInt(piece.size);
+    z.next_out = piece.out.data();
+    z.avail_out = uInt(piece.out.size());
+    const int flush = piece.last ? Z_FINISH : Z_SYNC_FLUSH;
+    const int rc = deflate(&z, flush);
+    if (rc != (piece.last ? Z_STREAM_END : Z_OK) || z.avail_in != 0) piece.error = rc == Z_OK ? Z_BUF_ERROR : rc;
+    piece.out.resize(piece.out.size() - z.avail_out);
+    deflateEnd(&z);
+  }
+  std::vector<DeflatedEntry> entries(files.size());
+  for (size_t f = 0; f < files.size(); ++f) {
+    entries[f].name = files[f].first;
+    entries[f].size = files[f].second.size();
+  }
+  for (Piece& piece : pieces) {
+    if (piece.error != Z_OK)
+      throw std::runtime_error("zlib cannot deflate " + files[piece.file].first + " (error " +
+                               std::to_string(piece.error) + ")");
+    DeflatedEntry& e = entries[piece.file];
+    e.crc = piece.offset == 0 ? piece.crc : uint32_t(crc32_combine(e.crc, piece.crc, z_off_t(piece.size)));
+    e.data.insert(e.data.end(), piece.out.begin(), piece.out.end());
+    std::vector<uint8_t>().swap(piece.out);
+  }
+  return entries;
+}
+
+struct DeflatedReader {
+  const DeflatedEntry* entry;
+  size_t pos;
+};
+
+/// A libzip source over an already deflated entry: its stat names the method, sizes and CRC, so
+/// that libzip stores the bytes as they are instead of compressing them again.
+zip_int64_t deflatedSource(void* user, void* data, zip_uint64_t len, zip_source_cmd_t cmd) {
+  auto* r = static_cast<DeflatedReader*>(user);
+  switch (cmd) {
+    case ZIP_SOURCE_OPEN:
+      r->pos = 0;
+      return 0;
+    case ZIP_SOURCE_READ: {
+      const size_t n = std::min<size_t>(len, r->entry->data.size() - r->pos);
+      std::memcpy(data, r->entry->data.data() + r->pos, n);
+      r->pos += n;
+      return zip_int64_t(n);
+    }
+    case ZIP_SOURCE_CLOSE:
+      return 0;
+    case ZIP_SOURCE_STAT: {
+      auto* st = static_cast<zip_stat_t*>(data);
+      zip_stat_init(st);
+      st->size = r->entry->size;
+      st->comp_size = r->entry->data.size();
+      st->crc = r->entry->crc;
+      st->comp_method = ZIP_CM_DEFLATE;
+      st->valid = ZIP_STAT_SIZE | ZIP_STAT_COMP_SIZE | ZIP_STAT_CRC | ZIP_STAT_COMP_METHOD;
+      return sizeof(*st);
+    }
+    case ZIP_SOURCE_ERROR:
+      return 0;
+    case ZIP_SOURCE_FREE:
+      delete r;
+      return 0;
+    case ZIP_SOURCE_SUPPORTS:
+      return zip_source_make_command_bitmap(ZIP_SOURCE_OPEN, ZIP_SOURCE_READ, ZIP_SOURCE_CLOSE,
+                                            ZIP_SOURCE_STAT, ZIP_SOURCE_ERROR, ZIP_SOURCE_FREE, -1);
+    default:
+      return -1;
+  }
+}
+
+zip_source_t* deflatedSourceFor(const DeflatedEntry& entry, zip_t* zip) {
+  auto reader = std::make_unique<DeflatedReader>(DeflatedReader{&entry, 0});
+  zip_source_t* source = zip_source_function(zip, deflatedSource, reader.get());
+  if (source) reader.release();  // the source's ZIP_SOURCE_FREE deletes it
+  return source;
+}
+
+}  // namespace
+
 void NpzWriter::write(const std::string& path) const {
-  // libzip keeps pointers to the buffers until zip_close, so encode everything first.
   std::vector<std::pair<std::string, std::string>> files;
   files.reserve(arrays_.size());
   for (const auto& [name, array] : arrays_) files.emplace_back(name + ".npy", encodeNpy(array));
+  std::vector<DeflatedEntry> entries;
+  try {
+    entries = deflateEntries(files);
+  } catch (const std::runtime_error& e) {
+    throw core::IoError(path, e.what());
+  }
+  files.clear();
 
   core::writeAtomically(path, [&](const std::string& tmp) {
-    if (files.empty()) {
+    if (entries.empty()) {
       // libzip deletes an archive without entries instead of writing it; an empty zip is just
       // the 22-byte end-of-central-directory record (PKWARE APPNOTE 4.3.16), all counts zero.
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -440,21 +567,18 @@ void NpzWriter::write(const std::string& path) const {
     int err = 0;
     ZipHandle zip(zip_open(tmp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &err));
     if (!zip) throw core::IoError(path, "cannot create zip archive: " + zipErrorText(err));
-    for (const auto& [entry, content] : files) {
-      zip_source_t* source = zip_source_buffer(zip.get(), content.data(), content.size(), 0);
+    for (const DeflatedEntry& entry : entries) {
+      zip_source_t* source = deflatedSourceFor(entry, zip.get());
       if (!source) throw core::IoError(path, std::string("zip: ") + zip_strerror(zip.get()));
       const zip_int64_t index =
-          zip_file_add(zip.get(), entry.c_str(), source, ZIP_FL_ENC_UTF_8 | ZIP_FL_OVERWRITE);
+          zip_file_add(zip.get(), entry.name.c_str(), source, ZIP_FL_ENC_UTF_8 | ZIP_FL_OVERWRITE);
       if (index < 0) {
         zip_source_free(source);
-        throw core::IoError(path, "cannot add " + entry + ": " + zip_strerror(zip.get()));
+        throw core::IoError(path, "cannot add " + entry.name + ": " + zip_strerror(zip.get()));
       }
       // A fixed timestamp (1980-01-01 00:00, the DOS epoch) makes the output reproducible.
-      if (zip_set_file_compression(zip.get(), zip_uint64_t(index), ZIP_CM_DEFLATE, kDeflateLevel) !=
-              0 ||
-          zip_file_set_dostime(zip.get(), zip_uint64_t(index), 0, (1 << 5) | 1, 0) != 0) {
-        throw core::IoError(path, "cannot set up " + entry + ": " + zip_strerror(zip.get()));
-      }
+      if (zip_file_set_dostime(zip.get(), zip_uint64_t(index), 0, (1 << 5) | 1, 0) != 0)
+        throw core::IoError(path, "cannot set up " + entry.name + ": " + zip_strerror(zip.get()));
     }
     if (zip_close(zip.get()) != 0) {
       throw core::IoError(path,

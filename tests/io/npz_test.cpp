@@ -1,8 +1,10 @@
 #include "io/npz.h"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 #include <zip.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -165,6 +167,55 @@ TEST(Npz, EntriesAreDeflatedNpyFilesWithNumpysHeader) {
     EXPECT_EQ(header_len, 64 * ((10 + dict.size() + 1 + 63) / 64) - 10);
   }
   EXPECT_EQ(entries.at("vol.npy").size(), 128u + 120u);
+}
+
+// Entries larger than one deflate piece (4 MiB) are compressed in pieces on several threads and
+// stored as one deflate stream: zip's own CRC check passes, the bytes do not depend on the thread
+// count, and the data round-trips.
+TEST(Npz, LargeEntriesDeflatedInParallelPiecesAreOneValidStream) {
+  test::TempDir tmp;
+  std::vector<float> big(5'500'000);  // 22 MB: six pieces
+  for (size_t i = 0; i < big.size(); ++i) big[i] = (i / 1000) % 7 == 0 ? 0.f : std::sin(0.001f * float(i));
+  std::vector<uint8_t> labels(9'000'000);  // 9 MB of runs, three pieces
+  for (size_t i = 0; i < labels.size(); ++i) labels[i] = uint8_t((i / 4097) % 11);
+  NpzWriter w;
+  w.add("big", {int64_t(big.size())}, big);
+  w.add("labels", {300, 300, 100}, labels);
+  w.add("small", {2}, std::vector<float>{1.5f, -2.f});
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  w.write((tmp / "one.npz").string());
+  omp_set_num_threads(std::max(2, threads));
+  w.write((tmp / "many.npz").string());
+  omp_set_num_threads(threads);
+  EXPECT_EQ(slurp((tmp / "one.npz").string()), slurp((tmp / "many.npz").string()));
+
+  // Read every entry to its end: libzip verifies the CRC when it reaches it.
+  int err = 0;
+  zip_t* z = zip_open((tmp / "many.npz").string().c_str(), ZIP_RDONLY | ZIP_CHECKCONS, &err);
+  ASSERT_NE(z, nullptr);
+  for (zip_int64_t i = 0; i < zip_get_num_entries(z, 0); ++i) {
+    zip_stat_t st;
+    ASSERT_EQ(zip_stat_index(z, zip_uint64_t(i), 0, &st), 0);
+    EXPECT_EQ(st.comp_method, ZIP_CM_DEFLATE) << st.name;
+    zip_file_t* f = zip_fopen_index(z, zip_uint64_t(i), 0);
+    ASSERT_NE(f, nullptr);
+    std::vector<char> buf(1 << 20);
+    uint64_t total = 0;
+    zip_int64_t got;
+    while ((got = zip_fread(f, buf.data(), buf.size())) > 0) total += uint64_t(got);
+    EXPECT_EQ(got, 0) << st.name << ": " << zip_file_strerror(f);
+    EXPECT_EQ(total, st.size) << st.name;
+    zip_fclose(f);
+    if (std::string(st.name) == "labels.npy") EXPECT_LT(st.comp_size, st.size / 20) << "runs compress";
+  }
+  zip_discard(z);
+
+  const auto arrays = readNpz((tmp / "many.npz").string());
+  const std::vector<float> back = arrays.at("big").as<float>();
+  EXPECT_EQ(back, big);
+  EXPECT_EQ(arrays.at("labels").as<uint8_t>(), labels);
+  EXPECT_EQ(arrays.at("small").as<float>(), (std::vector<float>{1.5f, -2.f}));
 }
 
 TEST(Npz, OutputIsReproducible) {
