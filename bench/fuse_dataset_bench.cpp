@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
     const core::Dataset ds = io::openDataset(path);
     const fusion::DatasetFusion run = fusion::fuseDataset(ds, options);
     const std::vector<float> data_term = run.fuser->standardDataTerm();
-    const core::LabelVolume labels = run.fuser->inputLabels();
+    const core::LabelVolume labels = run.fuser->inputLabels(data_term);
     const core::TsdfVolume tsdf = run.fuser->fusedTsdf();
     const std::vector<uint8_t> observed = run.fuser->observed();
     seconds.push_back(watch.seconds());

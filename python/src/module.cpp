@@ -440,7 +440,7 @@ PYBIND11_MODULE(_semfuse, m) {
             out->fuser = std::move(run.fuser);
             out->bounds_source = run.bounds_source;
             out->data_term = out->fuser->standardDataTerm();
-            out->input_labels = out->fuser->inputLabels();
+            out->input_labels = out->fuser->inputLabels(out->data_term);
             out->tsdf = out->fuser->fusedTsdf();
             out->observed = out->fuser->observed();
             return std::move(out);

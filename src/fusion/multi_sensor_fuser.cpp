@@ -271,8 +271,8 @@ std::vector<Eigen::Vector3i> MultiSensorFuser::surfaceChunks(int chunk_blocks) c
   return chunks;
 }
 
-core::LabelVolume MultiSensorFuser::inputLabels() const {
-  return argminLabels(standardDataTerm(), num_labels_, grid(), observed());
+core::LabelVolume MultiSensorFuser::inputLabels(const std::vector<float>& standard_data_term) const {
+  return argminLabels(standard_data_term, num_labels_, grid(), observed());
 }
 
 }  // namespace semfuse::fusion

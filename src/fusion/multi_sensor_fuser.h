@@ -92,8 +92,9 @@ class MultiSensorFuser {
   /// Lower corners (lattice voxels) of the boxes of `chunk_blocks`³ blocks that hold a surface
   /// tier in some sensor, ordered z, y, x: where the fused TSDF has a zero level to mesh.
   std::vector<Eigen::Vector3i> surfaceChunks(int chunk_blocks) const;
-  /// Argmin labelling of standardDataTerm(), kUnknownLabel where unobserved ("input" row).
-  core::LabelVolume inputLabels() const;
+  /// Argmin labelling of standardDataTerm() — passed in, as its callers need it too and it is
+  /// the largest array of a scene —, kUnknownLabel where unobserved ("input" row).
+  core::LabelVolume inputLabels(const std::vector<float>& standard_data_term) const;
 
  private:
   std::vector<const core::SemanticVolume*> semanticPtrs() const;

@@ -79,7 +79,7 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   if (dense) {
     const core::Stopwatch combine;
     const std::vector<float> data_term = fuser.standardDataTerm();
-    const core::LabelVolume labels = fuser.inputLabels();
+    const core::LabelVolume labels = fuser.inputLabels(data_term);
     const core::TsdfVolume fused_tsdf = fuser.fusedTsdf();
     combine_s = combine.seconds();
     const core::Stopwatch class_meshing;
