@@ -100,7 +100,8 @@ std::string shapeRepr(const std::vector<int64_t>& shape) {
 }
 
 /// The complete .npy file for one array.
-std::string encodeNpy(const NpyArray& a) {
+/// The .npy preamble of `a`: magic, version, header length and the padded header dict.
+std::string npyPreamble(const NpyArray& a) {
   // numpy writes single-byte types with the "not applicable" byte order '|'.
   const std::string descr = a.dtype == "<u1" ? "|u1" : a.dtype;
   // Same text numpy itself writes (keys sorted, trailing ", " before the brace).
@@ -122,6 +123,11 @@ std::string encodeNpy(const NpyArray& a) {
   out += '\x00';
   for (int b = 0; b < (version2 ? 4 : 2); ++b) out += char((len >> (8 * b)) & 0xFF);
   out += header;
+  return out;
+}
+
+std::string encodeNpy(const NpyArray& a) {
+  std::string out = npyPreamble(a);
   out.append(reinterpret_cast<const char*>(a.bytes.data()), a.bytes.size());
   return out;
 }
@@ -438,7 +444,14 @@ struct DeflatedEntry {
 /// Deflates every entry, its pieces in parallel. Each piece is compressed on its own and ends on
 /// a byte boundary (a sync flush: an empty stored block) except the entry's last, which ends the
 /// stream, so that the concatenated pieces are one valid deflate stream; the CRCs combine.
-std::vector<DeflatedEntry> deflateEntries(const std::vector<std::pair<std::string, std::string>>& files) {
+struct NpyEntry {
+  std::string name;
+  std::string preamble;  ///< npyPreamble: deflated as the entry's first piece
+  const uint8_t* data;   ///< the array's bytes, not copied
+  size_t size;
+};
+
+std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
   struct Piece {
     size_t file, offset, size;
     bool last;
@@ -446,16 +459,21 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<std::pair<std::strin
     uint32_t crc = 0;
     int error = Z_OK;
   };
+  // Piece offsets count from the start of the array's bytes; the preamble is piece "−1".
+  constexpr size_t kPreamble = std::numeric_limits<size_t>::max();
   std::vector<Piece> pieces;
   for (size_t f = 0; f < files.size(); ++f) {
-    const size_t n = files[f].second.size();
-    for (size_t off = 0; off == 0 || off < n; off += kDeflatePiece)
+    const size_t n = files[f].size;
+    pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}});
+    for (size_t off = 0; off < n; off += kDeflatePiece)
       pieces.push_back({f, off, std::min(kDeflatePiece, n - off), off + kDeflatePiece >= n, {}});
   }
 #pragma omp parallel for schedule(dynamic, 1)
   for (int64_t p = 0; p < int64_t(pieces.size()); ++p) {
     Piece& piece = pieces[size_t(p)];
-    const auto* in = reinterpret_cast<const Bytef*>(files[piece.file].second.data()) + piece.offset;
+    const NpyEntry& file = files[piece.file];
+    const auto* in = piece.offset == kPreamble ? reinterpret_cast<const Bytef*>(file.preamble.data())
+                                               : file.data + piece.offset;
     piece.crc = uint32_t(crc32(0L, in, uInt(piece.size)));
     z_stream z{};
     piece.error = deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
@@ -473,15 +491,15 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<std::pair<std::strin
   }
   std::vector<DeflatedEntry> entries(files.size());
   for (size_t f = 0; f < files.size(); ++f) {
-    entries[f].name = files[f].first;
-    entries[f].size = files[f].second.size();
+    entries[f].name = files[f].name;
+    entries[f].size = files[f].preamble.size() + files[f].size;
   }
   for (Piece& piece : pieces) {
     if (piece.error != Z_OK)
-      throw std::runtime_error("zlib cannot deflate " + files[piece.file].first + " (error " +
+      throw std::runtime_error("zlib cannot deflate " + files[piece.file].name + " (error " +
                                std::to_string(piece.error) + ")");
     DeflatedEntry& e = entries[piece.file];
-    e.crc = piece.offset == 0 ? piece.crc : uint32_t(crc32_combine(e.crc, piece.crc, z_off_t(piece.size)));
+    e.crc = piece.offset == kPreamble ? piece.crc : uint32_t(crc32_combine(e.crc, piece.crc, z_off_t(piece.size)));
     e.data.insert(e.data.end(), piece.out.begin(), piece.out.end());
     std::vector<uint8_t>().swap(piece.out);
   }
@@ -542,9 +560,10 @@ zip_source_t* deflatedSourceFor(const DeflatedEntry& entry, zip_t* zip) {
 }  // namespace
 
 void NpzWriter::write(const std::string& path) const {
-  std::vector<std::pair<std::string, std::string>> files;
+  std::vector<NpyEntry> files;
   files.reserve(arrays_.size());
-  for (const auto& [name, array] : arrays_) files.emplace_back(name + ".npy", encodeNpy(array));
+  for (const auto& [name, array] : arrays_)
+    files.push_back({name + ".npy", npyPreamble(array), array.bytes.data(), array.bytes.size()});
   std::vector<DeflatedEntry> entries;
   try {
     entries = deflateEntries(files);
