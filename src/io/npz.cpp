@@ -100,13 +100,13 @@ std::string shapeRepr(const std::vector<int64_t>& shape) {
 }
 
 /// The complete .npy file for one array.
-/// The .npy preamble of `a`: magic, version, header length and the padded header dict.
-std::string npyPreamble(const NpyArray& a) {
+/// The .npy preamble of an array: magic, version, header length and the padded header dict.
+std::string npyPreamble(const std::string& dtype, const std::vector<int64_t>& shape) {
   // numpy writes single-byte types with the "not applicable" byte order '|'.
-  const std::string descr = a.dtype == "<u1" ? "|u1" : a.dtype;
+  const std::string descr = dtype == "<u1" ? "|u1" : dtype;
   // Same text numpy itself writes (keys sorted, trailing ", " before the brace).
   const std::string dict =
-      "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shapeRepr(a.shape) + ", }";
+      "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shapeRepr(shape) + ", }";
   // Version 1.0 stores the header length in 16 bits; 2.0 (32 bits) only for huge headers.
   const auto padded = [&dict](size_t preamble) {
     std::string h = dict;
@@ -123,12 +123,6 @@ std::string npyPreamble(const NpyArray& a) {
   out += '\x00';
   for (int b = 0; b < (version2 ? 4 : 2); ++b) out += char((len >> (8 * b)) & 0xFF);
   out += header;
-  return out;
-}
-
-std::string encodeNpy(const NpyArray& a) {
-  std::string out = npyPreamble(a);
-  out.append(reinterpret_cast<const char*>(a.bytes.data()), a.bytes.size());
   return out;
 }
 
@@ -315,22 +309,6 @@ struct ZipDiscard {
 };
 using ZipHandle = std::unique_ptr<zip_t, ZipDiscard>;
 
-template <typename T>
-void addArray(std::map<std::string, NpyArray>& arrays, const std::string& name,
-              const std::vector<int64_t>& shape, const std::vector<T>& data) {
-  if (name.empty()) throw std::invalid_argument("NpzWriter::add: empty array name");
-  const int64_t n = product(shape);
-  if (n < 0 || uint64_t(n) != data.size()) {
-    throw std::invalid_argument("NpzWriter::add('" + name + "'): shape " + shapeRepr(shape) +
-                                " does not match " + std::to_string(data.size()) + " values");
-  }
-  NpyArray a;
-  a.dtype = DtypeOf<T>::kName;
-  a.shape = shape;
-  a.bytes.resize(data.size() * sizeof(T));
-  if (!data.empty()) std::memcpy(a.bytes.data(), data.data(), a.bytes.size());
-  arrays[name] = std::move(a);
-}
 
 }  // namespace
 
@@ -357,38 +335,51 @@ template std::vector<uint16_t> NpyArray::as<uint16_t>() const;
 template std::vector<uint32_t> NpyArray::as<uint32_t>() const;
 template std::vector<int32_t> NpyArray::as<int32_t>() const;
 
-void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
-                    const std::vector<float>& data) {
-  addArray(arrays_, name, shape, data);
-}
-void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
-                    const std::vector<double>& data) {
-  addArray(arrays_, name, shape, data);
-}
-void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
-                    const std::vector<uint8_t>& data) {
-  addArray(arrays_, name, shape, data);
-}
-void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
-                    const std::vector<uint16_t>& data) {
-  addArray(arrays_, name, shape, data);
-}
-void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
-                    const std::vector<uint32_t>& data) {
-  addArray(arrays_, name, shape, data);
-}
-void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape,
-                    const std::vector<int32_t>& data) {
-  addArray(arrays_, name, shape, data);
+template <typename T>
+void NpzWriter::insert(const std::string& name, const std::vector<int64_t>& shape, const std::vector<T>& data,
+                       std::shared_ptr<const void> owner) {
+  if (name.empty()) throw std::invalid_argument("NpzWriter::add: empty array name");
+  const int64_t n = product(shape);
+  if (n < 0 || uint64_t(n) != data.size()) {
+    throw std::invalid_argument("NpzWriter::add('" + name + "'): shape " + shapeRepr(shape) +
+                                " does not match " + std::to_string(data.size()) + " values");
+  }
+  entries_[name] = Entry{DtypeOf<T>::kName, shape, std::move(owner), reinterpret_cast<const uint8_t*>(data.data()),
+                         data.size() * sizeof(T)};
 }
 
+template <typename T>
+void NpzWriter::add(const std::string& name, const std::vector<int64_t>& shape, std::vector<T> data) {
+  auto owned = std::make_shared<const std::vector<T>>(std::move(data));
+  insert(name, shape, *owned, owned);
+}
+
+template <typename T>
+void NpzWriter::addView(const std::string& name, const std::vector<int64_t>& shape, const std::vector<T>& data) {
+  insert(name, shape, data, nullptr);
+}
+
+#define SEMFUSE_NPZ_WRITER_TYPE(T)                                                                 \
+  template void NpzWriter::add<T>(const std::string&, const std::vector<int64_t>&, std::vector<T>); \
+  template void NpzWriter::addView<T>(const std::string&, const std::vector<int64_t>&, const std::vector<T>&);
+SEMFUSE_NPZ_WRITER_TYPE(float)
+SEMFUSE_NPZ_WRITER_TYPE(double)
+SEMFUSE_NPZ_WRITER_TYPE(uint8_t)
+SEMFUSE_NPZ_WRITER_TYPE(uint16_t)
+SEMFUSE_NPZ_WRITER_TYPE(uint32_t)
+SEMFUSE_NPZ_WRITER_TYPE(int32_t)
+#undef SEMFUSE_NPZ_WRITER_TYPE
+
 void writeNpy(const std::string& path, const std::vector<int64_t>& shape, const std::vector<float>& data) {
-  std::map<std::string, NpyArray> one;
-  addArray(one, "array", shape, data);
-  const std::string bytes = encodeNpy(one.at("array"));
+  const int64_t n = product(shape);
+  if (n < 0 || uint64_t(n) != data.size())
+    throw std::invalid_argument("writeNpy('" + path + "'): shape " + shapeRepr(shape) + " does not match " +
+                                std::to_string(data.size()) + " values");
+  const std::string preamble = npyPreamble(DtypeOf<float>::kName, shape);
   core::writeAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.write(preamble.data(), static_cast<std::streamsize>(preamble.size()));
+    out.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size() * sizeof(float)));
     out.close();
     if (!out) throw core::IoError(path, "cannot write file");
   });
@@ -561,9 +552,8 @@ zip_source_t* deflatedSourceFor(const DeflatedEntry& entry, zip_t* zip) {
 
 void NpzWriter::write(const std::string& path) const {
   std::vector<NpyEntry> files;
-  files.reserve(arrays_.size());
-  for (const auto& [name, array] : arrays_)
-    files.push_back({name + ".npy", npyPreamble(array), array.bytes.data(), array.bytes.size()});
+  files.reserve(entries_.size());
+  for (const auto& [name, e] : entries_) files.push_back({name + ".npy", npyPreamble(e.dtype, e.shape), e.data, e.bytes});
   std::vector<DeflatedEntry> entries;
   try {
     entries = deflateEntries(files);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -21,21 +22,34 @@ struct NpyArray {
   std::vector<T> as() const;  ///< copies the data; throws std::invalid_argument on dtype mismatch
 };
 
+/// Collects named arrays and writes them as one .npz. T is float, double, uint8_t, uint16_t,
+/// uint32_t or int32_t. Both adders throw std::invalid_argument when the shape does not match the
+/// number of values or the name is empty; adding a name again replaces the array.
 class NpzWriter {
  public:
-  void add(const std::string& name, const std::vector<int64_t>& shape, const std::vector<float>& data);
-  void add(const std::string& name, const std::vector<int64_t>& shape, const std::vector<double>& data);
-  void add(const std::string& name, const std::vector<int64_t>& shape, const std::vector<uint8_t>& data);
-  void add(const std::string& name, const std::vector<int64_t>& shape, const std::vector<uint16_t>& data);
-  void add(const std::string& name, const std::vector<int64_t>& shape, const std::vector<uint32_t>& data);
-  void add(const std::string& name, const std::vector<int64_t>& shape, const std::vector<int32_t>& data);
+  /// Adds an array that the writer keeps: pass an rvalue to hand it over without a copy.
+  template <typename T>
+  void add(const std::string& name, const std::vector<int64_t>& shape, std::vector<T> data);
+  /// Adds an array without copying it; `data` must stay alive and unchanged until write() —
+  /// volumes are hundreds of MB, and a copy costs as much as compressing them.
+  template <typename T>
+  void addView(const std::string& name, const std::vector<int64_t>& shape, const std::vector<T>& data);
   /// Writes all arrays (deflate-compressed) to `path` through a temporary file and a rename.
-  /// Throws core::IoError naming the path on failure; throws std::invalid_argument if a shape
-  /// does not match its data size.
+  /// Throws core::IoError naming the path on failure.
   void write(const std::string& path) const;
 
  private:
-  std::map<std::string, NpyArray> arrays_;
+  struct Entry {
+    const char* dtype;
+    std::vector<int64_t> shape;
+    std::shared_ptr<const void> owner;  ///< keeps added (not viewed) data alive
+    const uint8_t* data;
+    size_t bytes;
+  };
+  template <typename T>
+  void insert(const std::string& name, const std::vector<int64_t>& shape, const std::vector<T>& data,
+              std::shared_ptr<const void> owner);
+  std::map<std::string, Entry> entries_;
 };
 
 /// The header of one .npy file: dtype, shape, and where its C-ordered data lies.

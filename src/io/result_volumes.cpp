@@ -23,20 +23,24 @@ void ResultVolumesWriter::checkSize(const std::string& name, size_t size, int ch
                                 std::to_string(channels) + " per voxel");
 }
 
-void ResultVolumesWriter::add(const std::string& name, const std::vector<float>& values, int channels) {
+template <typename T>
+void ResultVolumesWriter::add(const std::string& name, std::vector<T> values, int channels) {
   checkSize(name, values.size(), channels);
-  npz_.add(name, volumeShape(grid_, channels), values);
+  npz_.add(name, volumeShape(grid_, channels), std::move(values));
 }
 
-void ResultVolumesWriter::add(const std::string& name, const std::vector<uint8_t>& values, int channels) {
+template <typename T>
+void ResultVolumesWriter::addView(const std::string& name, const std::vector<T>& values, int channels) {
   checkSize(name, values.size(), channels);
-  npz_.add(name, volumeShape(grid_, channels), values);
+  npz_.addView(name, volumeShape(grid_, channels), values);
 }
 
-void ResultVolumesWriter::add(const std::string& name, const std::vector<uint32_t>& values, int channels) {
-  checkSize(name, values.size(), channels);
-  npz_.add(name, volumeShape(grid_, channels), values);
-}
+template void ResultVolumesWriter::add(const std::string&, std::vector<float>, int);
+template void ResultVolumesWriter::add(const std::string&, std::vector<uint8_t>, int);
+template void ResultVolumesWriter::add(const std::string&, std::vector<uint32_t>, int);
+template void ResultVolumesWriter::addView(const std::string&, const std::vector<float>&, int);
+template void ResultVolumesWriter::addView(const std::string&, const std::vector<uint8_t>&, int);
+template void ResultVolumesWriter::addView(const std::string&, const std::vector<uint32_t>&, int);
 
 void ResultVolumesWriter::write(const std::string& path) const { npz_.write(path); }
 

@@ -20,11 +20,14 @@ std::vector<int64_t> volumeShape(const core::Grid& grid, int channels = 1);
 class ResultVolumesWriter {
  public:
   explicit ResultVolumesWriter(const core::Grid& grid);
-  /// `values` holds numVoxels × channels values, channel fastest; throws std::invalid_argument
-  /// naming the volume when its size does not match.
-  void add(const std::string& name, const std::vector<float>& values, int channels = 1);
-  void add(const std::string& name, const std::vector<uint8_t>& values, int channels = 1);
-  void add(const std::string& name, const std::vector<uint32_t>& values, int channels = 1);
+  /// `values` (float, uint8_t or uint32_t) holds numVoxels × channels values, channel fastest;
+  /// throws std::invalid_argument naming the volume when its size does not match. add keeps the
+  /// values (pass an rvalue to hand them over); addView only refers to them, and they must stay
+  /// alive until write() (NpzWriter::addView).
+  template <typename T>
+  void add(const std::string& name, std::vector<T> values, int channels = 1);
+  template <typename T>
+  void addView(const std::string& name, const std::vector<T>& values, int channels = 1);
   /// Throws core::IoError naming the path.
   void write(const std::string& path) const;
 

@@ -18,18 +18,19 @@ namespace {
 void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser,
                   const core::TsdfVolume& fused_tsdf, const std::vector<float>& data_term,
                   const core::LabelVolume& labels) {
+  // Every volume is alive until the write, so the writer refers to them instead of copying.
   io::ResultVolumesWriter w(fuser.grid());
   const int K = fuser.numLabels();
-  w.add("tsdf", fused_tsdf.tsdf);
-  w.add("weight", fused_tsdf.weight);
-  w.add("labels", labels.labels);
-  w.add("data_term", data_term, K);
+  w.addView("tsdf", fused_tsdf.tsdf);
+  w.addView("weight", fused_tsdf.weight);
+  w.addView("labels", labels.labels);
+  w.addView("data_term", data_term, K);
   for (size_t s = 0; s < fuser.numSensors(); ++s) {
     const std::string prefix = "sensor_" + fuser.sensorName(s) + "_";
     w.add(prefix + "data_term", fuser.semantic(s).normalisedDataTerm(), K);
-    w.add(prefix + "count", fuser.semantic(s).count);
-    w.add(prefix + "tsdf", fuser.tsdf(s).tsdf);
-    w.add(prefix + "weight", fuser.tsdf(s).weight);
+    w.addView(prefix + "count", fuser.semantic(s).count);
+    w.addView(prefix + "tsdf", fuser.tsdf(s).tsdf);
+    w.addView(prefix + "weight", fuser.tsdf(s).weight);
     if (fuser.featuresEnabled()) w.add(prefix + "features", fuser.features(s).features(), core::kNumFeatures);
   }
   w.write(path);
