@@ -1,8 +1,11 @@
 #include "io/image_io.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include "common/test_data.h"
@@ -87,6 +90,37 @@ TEST(ReadDepthPng, RejectsGarbageAndBadScale) {
   std::filesystem::create_directory(tmp / "dir.png");
   expectThrowContaining<core::IoError>([&] { readDepthPng((tmp / "dir.png").string(), 1000); },
                                        {"is a directory"});
+}
+
+// Single-channel PNGs are decoded by libspng, everything else by OpenCV: both give the same
+// pixels, and a damaged PNG fails with the path and the reason either way.
+TEST(ReadDepthPng, GreyPngsDecodeAsOpenCvDoesAndDamagedOnesNameTheFile) {
+  test::TempDir tmp;
+  const auto path = tmp / "d.png";
+  writeU16Png(path, 37, 23, [](int u, int v) { return static_cast<uint16_t>((u * 7919 + v * 104729) % 65536); });
+  const cv::Mat ours = internal::readMat(path.string());
+  const cv::Mat opencv = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(ours.type(), CV_16UC1);
+  ASSERT_EQ(ours.size(), opencv.size());
+  EXPECT_EQ(cv::norm(ours, opencv, cv::NORM_INF), 0.0);
+  const cv::Mat rgb(5, 4, CV_8UC3, cv::Scalar(10, 20, 30));
+  cv::imwrite((tmp / "c.png").string(), rgb);
+  EXPECT_EQ(internal::readMat((tmp / "c.png").string()).type(), CV_8UC3);  // OpenCV's path
+
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const auto damaged = tmp / "damaged.png";
+  std::ofstream(damaged, std::ios::binary) << bytes.substr(0, bytes.size() / 2);  // truncated
+  expectThrowContaining<core::IoError>([&] { readDepthPng(damaged.string(), 1000); },
+                                       {damaged.string(), "cannot decode image"});
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] = char(flipped[flipped.size() / 2] ^ 0x55);  // inside IDAT: CRC fails
+  std::ofstream(damaged, std::ios::binary | std::ios::trunc) << flipped;
+  expectThrowContaining<core::IoError>([&] { readDepthPng(damaged.string(), 1000); },
+                                       {damaged.string(), "cannot decode image"});
 }
 
 TEST(WriteDepthPng, RoundTripsQuantisedDepthAndSanitisesInvalidValues) {
