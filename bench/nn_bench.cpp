@@ -580,7 +580,7 @@ void usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  core::useTransparentHugePages(argv);       // as the semfuse CLI does
+  core::applyStartupEnvironment(argv, false);  // as the semfuse CLI does for the networks
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // long runs: show each line as it is printed
   core::keepFreedMemory();
   std::string mode, model_path, dataset_dir;

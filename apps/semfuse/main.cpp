@@ -8,9 +8,11 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 int main(int argc, char** argv) {
-  semfuse::core::useTransparentHugePages(argv);
+  // `fuse` decodes frames on threads beside its OpenMP loops (core/memory.h says why it matters).
+  semfuse::core::applyStartupEnvironment(argv, /*passive_openmp_waits=*/argc > 1 && std::string(argv[1]) == "fuse");
   semfuse::core::keepFreedMemory();
 
   CLI::App app{"semfuse " SEMFUSE_VERSION

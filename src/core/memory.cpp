@@ -26,16 +26,22 @@ void keepFreedMemory() {
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
-void useTransparentHugePages(char** argv) {
+void applyStartupEnvironment(char** argv, bool passive_openmp_waits) {
   constexpr const char* kTunable = "glibc.malloc.hugetlb=1";
-  if (std::getenv("SEMFUSE_NO_HUGEPAGES")) return;
-  const char* current = std::getenv("GLIBC_TUNABLES");
-  const std::string existing = current ? current : "";
-  if (existing.find("glibc.malloc.hugetlb") != std::string::npos) return;
-  const std::string value = existing.empty() ? kTunable : existing + ":" + kTunable;
-  if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
-  execv("/proc/self/exe", argv);  // returns only on failure: go on with normal pages
-  if (current) setenv("GLIBC_TUNABLES", current, 1); else unsetenv("GLIBC_TUNABLES");
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  const std::string old_tunables = tunables ? tunables : "";
+  const bool add_tunable =
+      !std::getenv("SEMFUSE_NO_HUGEPAGES") && old_tunables.find("glibc.malloc.hugetlb") == std::string::npos;
+  const bool add_wait_policy = passive_openmp_waits && !std::getenv("OMP_WAIT_POLICY");
+  if (!add_tunable && !add_wait_policy) return;
+  if (add_tunable && setenv("GLIBC_TUNABLES", (old_tunables.empty() ? kTunable : old_tunables + ":" + kTunable).c_str(), 1) != 0)
+    return;
+  if (add_wait_policy) setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+  execv("/proc/self/exe", argv);  // returns only on failure: go on as started
+  if (add_tunable) {
+    if (tunables) setenv("GLIBC_TUNABLES", old_tunables.c_str(), 1); else unsetenv("GLIBC_TUNABLES");
+  }
+  if (add_wait_policy) unsetenv("OMP_WAIT_POLICY");
 }
 
 std::string formatBytes(uint64_t bytes) {

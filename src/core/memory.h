@@ -19,14 +19,20 @@ void checkAllocation(uint64_t bytes, const std::string& what);
 /// on 4 MB costs ~10× more without it). Call once at start-up, before the first allocation.
 void keepFreedMemory();
 
-/// Backs malloc with transparent huge pages where the kernel offers them on request
-/// (transparent_hugepage = madvise, Debian's default): re-executes the program once with glibc's
-/// tunable glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES (tunables are read only at start-up).
-/// Why: first touches of fresh 4 KiB pages dominate whole-scene inference on VMs — on the
-/// reference machine they took 33 of 68 s outside the iterations for 15 M voxels
-/// (docs/benchmarks.md). Returns normally (doing nothing) when the tunable is already set, when
-/// SEMFUSE_NO_HUGEPAGES is set, or when re-executing fails. Call first thing in main().
-void useTransparentHugePages(char** argv);
+/// Settings that glibc and libgomp read only when a process starts, applied by re-executing the
+/// program once with them added to its environment. Call first thing in main(); returns normally
+/// when they are already there or re-executing fails.
+/// - glibc.malloc.hugetlb=1 in GLIBC_TUNABLES (unless SEMFUSE_NO_HUGEPAGES is set): malloc backed
+///   by transparent huge pages where the kernel offers them on request (transparent_hugepage =
+///   madvise, Debian's default). First touches of fresh 4 KiB pages dominate whole-scene
+///   inference on VMs: on the reference machine they took 33 of 68 s outside the iterations for
+///   15 M voxels (docs/benchmarks.md).
+/// - With `passive_openmp_waits`, OMP_WAIT_POLICY=PASSIVE unless the user set it: idle OpenMP
+///   workers sleep instead of spinning. For fusion, whose frame-decoding threads run beside the
+///   integration's OpenMP loops and lose the cores to spinning workers (`fuse` of 1000 frames:
+///   15.5–16.1 s against 18.2–18.7 s); not for the networks, whose many short parallel regions
+///   lose 10–15 % of their convolution throughput to the wake-ups.
+void applyStartupEnvironment(char** argv, bool passive_openmp_waits);
 
 /// Human-readable size, e.g. "1.5 GiB".
 std::string formatBytes(uint64_t bytes);

@@ -11,6 +11,8 @@
 
 #include <omp.h>
 
+#include <cstdlib>
+
 namespace semfuse::pipeline {
 
 namespace {
@@ -117,6 +119,10 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   if (dense) summary["label_counts"] = label_counts;
   summary["meshes"] = meshes;
   summary["threads"] = omp_get_max_threads();
+  // How idle OpenMP workers wait (the CLI makes `fuse` PASSIVE unless the user chose): it moves
+  // the timings below by ~15 %.
+  const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
+  summary["openmp_wait_policy"] = wait_policy ? wait_policy : "default";
   double integrate_s = 0;
   for (double x : run.integrate_seconds) integrate_s += x;
   summary["block_bytes"] = fuser.blockBytes();

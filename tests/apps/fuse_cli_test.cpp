@@ -143,6 +143,13 @@ TEST(FuseCli, ValidFixtureFuses) {
   const auto r = fuse("--dataset " + dir.string() + " --voxel-size 0.05 --out " + (tmp / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::exists(tmp / "out" / "volumes.npz"));
+  // fuse lets idle OpenMP workers sleep (its decoding threads need the cores), unless the user
+  // chose a wait policy.
+  EXPECT_EQ(readJson(tmp / "out" / "summary.json").at("openmp_wait_policy"), "PASSIVE");
+  const auto active = test::runCommand("OMP_WAIT_POLICY=ACTIVE " + test::cliPath() + " fuse -q --dataset " +
+                                       dir.string() + " --voxel-size 0.05 --out " + (tmp / "active").string());
+  ASSERT_EQ(active.exit_code, 0) << active.output;
+  EXPECT_EQ(readJson(tmp / "active" / "summary.json").at("openmp_wait_policy"), "ACTIVE");
 }
 
 struct BadCase {
