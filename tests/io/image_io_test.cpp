@@ -92,20 +92,21 @@ TEST(ReadDepthPng, RejectsGarbageAndBadScale) {
                                        {"is a directory"});
 }
 
-// Single-channel PNGs are decoded by libspng, everything else by OpenCV: both give the same
-// pixels, and a damaged PNG fails with the path and the reason either way.
-TEST(ReadDepthPng, GreyPngsDecodeAsOpenCvDoesAndDamagedOnesNameTheFile) {
+// Pixels come back exactly as written, colour files keep their channels, and a damaged PNG
+// (truncated, or a flipped byte that fails the chunk CRC) fails naming the file.
+TEST(ReadDepthPng, GreyPngsDecodeExactlyAndDamagedOnesNameTheFile) {
   test::TempDir tmp;
   const auto path = tmp / "d.png";
   writeU16Png(path, 37, 23, [](int u, int v) { return static_cast<uint16_t>((u * 7919 + v * 104729) % 65536); });
   const cv::Mat ours = internal::readMat(path.string());
-  const cv::Mat opencv = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   ASSERT_EQ(ours.type(), CV_16UC1);
-  ASSERT_EQ(ours.size(), opencv.size());
-  EXPECT_EQ(cv::norm(ours, opencv, cv::NORM_INF), 0.0);
+  ASSERT_EQ(ours.cols, 37);
+  ASSERT_EQ(ours.rows, 23);
+  for (int v = 0; v < 23; ++v)
+    for (int u = 0; u < 37; ++u) ASSERT_EQ(ours.at<uint16_t>(v, u), (u * 7919 + v * 104729) % 65536) << u << "," << v;
   const cv::Mat rgb(5, 4, CV_8UC3, cv::Scalar(10, 20, 30));
   cv::imwrite((tmp / "c.png").string(), rgb);
-  EXPECT_EQ(internal::readMat((tmp / "c.png").string()).type(), CV_8UC3);  // OpenCV's path
+  EXPECT_EQ(internal::readMat((tmp / "c.png").string()).type(), CV_8UC3);
 
   std::string bytes;
   {

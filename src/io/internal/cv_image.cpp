@@ -5,10 +5,6 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <spng.h>
-
-#include <cstring>
-#include <memory>
 
 #include "core/error.h"
 #include "core/atomic_file.h"
@@ -57,54 +53,11 @@ void checkImageSize(const cv::Mat& m, int expected_width, int expected_height,
                                   std::to_string(expected_height));
 }
 
-namespace {
-
-struct SpngFree {
-  void operator()(spng_ctx* ctx) const { spng_ctx_free(ctx); }
-};
-
-/// Single-channel 8- and 16-bit PNGs — depth, labels, intensity: what fusion decodes for every
-/// frame — are decoded with libspng, about twice as fast as OpenCV's libpng path; anything else
-/// (colour, palettes, transparency, JPEG) returns an empty matrix and goes to OpenCV. `what`
-/// prefixes errors ("" or "frame 3 colour: ").
-cv::Mat decodeGrayPng(const uint8_t* data, size_t size, const std::string& path, const std::string& what) {
-  static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  if (size < sizeof(kSignature) || std::memcmp(data, kSignature, sizeof(kSignature)) != 0) return {};
-  const std::unique_ptr<spng_ctx, SpngFree> ctx(spng_ctx_new(0));
-  if (!ctx) throw std::bad_alloc();
-  const auto fail = [&](int rc) {
-    return core::IoError(path, what + "cannot decode image (corrupt PNG: " + spng_strerror(rc) + ")");
-  };
-  // The same bound as OpenCV's decoders, so that a garbled header cannot ask for gigabytes.
-  constexpr uint32_t kMaxSide = 1u << 15;
-  spng_set_image_limits(ctx.get(), kMaxSide, kMaxSide);
-  if (int rc = spng_set_png_buffer(ctx.get(), data, size)) throw fail(rc);
-  spng_ihdr ihdr{};
-  if (int rc = spng_get_ihdr(ctx.get(), &ihdr)) throw fail(rc);
-  spng_trns trns{};
-  if (ihdr.color_type != SPNG_COLOR_TYPE_GRAYSCALE || (ihdr.bit_depth != 8 && ihdr.bit_depth != 16) ||
-      spng_get_trns(ctx.get(), &trns) == 0)
-    return {};
-  cv::Mat m(int(ihdr.height), int(ihdr.width), ihdr.bit_depth == 16 ? CV_16UC1 : CV_8UC1);
-  size_t bytes = 0;
-  if (int rc = spng_decoded_image_size(ctx.get(), SPNG_FMT_PNG, &bytes)) throw fail(rc);
-  if (bytes != m.total() * m.elemSize()) throw fail(SPNG_EINTERNAL);
-  // SPNG_FMT_PNG: the image's own format, 16-bit samples in host byte order.
-  if (int rc = spng_decode_image(ctx.get(), m.data, bytes, SPNG_FMT_PNG, 0)) throw fail(rc);
-  return m;
-}
-
-}  // namespace
-
 cv::Mat readMat(const std::string& path) {
   requireFile(path);
-  std::ifstream in(path, std::ios::binary);
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (!in && !in.eof()) throw core::IoError(path, "cannot read file");
-  cv::Mat m = decodeGrayPng(bytes.data(), bytes.size(), path, "");
-  if (!m.empty()) return m;
+  cv::Mat m;
   try {
-    if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+    m = cv::imread(path, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
     throw core::IoError(path, "cannot decode image: " + e.msg);
   }
@@ -115,8 +68,7 @@ cv::Mat readMat(const std::string& path) {
 
 cv::Mat decodeMat(const std::vector<uint8_t>& bytes, const std::string& path,
                   const std::string& what) {
-  cv::Mat m = decodeGrayPng(bytes.data(), bytes.size(), path, what + ": ");
-  if (!m.empty()) return m;
+  cv::Mat m;
   try {
     if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
