@@ -50,6 +50,10 @@ add_test(NAME experiment_kinect_noisy_kinect_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/kinect_noisy_kinect.sh
                  input standard inverse-variance inverse-depth learned standard-kinect-only)
+add_test(NAME experiment_kinect_stereo_sgbm_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
+                 ${PROJECT_SOURCE_DIR}/experiments/kinect_stereo_sgbm.sh
+                 stereo-input stereo-standard stereo-inverse-variance stereo-learned)
 add_test(NAME experiment_suncg_ablation_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/suncg_ablation.sh
