@@ -469,6 +469,8 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
     z_stream z{};
     piece.error = deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
     if (piece.error != Z_OK) continue;
+    // deflateBound covers Z_FINISH; a sync flush adds at most 6 bytes. Output left pending (no
+    // room) would show as avail_out == 0 and is treated as a failure below.
     piece.out.resize(deflateBound(&z, uLong(piece.size)) + 16);
     z.next_in = const_cast<Bytef*>(in);
     z.avail_in = uInt(piece.size);
@@ -476,7 +478,8 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
     z.avail_out = uInt(piece.out.size());
     const int flush = piece.last ? Z_FINISH : Z_SYNC_FLUSH;
     const int rc = deflate(&z, flush);
-    if (rc != (piece.last ? Z_STREAM_END : Z_OK) || z.avail_in != 0) piece.error = rc == Z_OK ? Z_BUF_ERROR : rc;
+    if (rc != (piece.last ? Z_STREAM_END : Z_OK) || z.avail_in != 0 || z.avail_out == 0)
+      piece.error = rc == Z_OK || rc == Z_STREAM_END ? Z_BUF_ERROR : rc;
     piece.out.resize(piece.out.size() - z.avail_out);
     deflateEnd(&z);
   }
