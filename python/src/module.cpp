@@ -511,8 +511,8 @@ PYBIND11_MODULE(_semfuse, m) {
       }, "{sensor: float32 [z, y, x]} per-voxel confidences of a learned model (0 where unobserved); {} otherwise.")
       .def_property_readonly("observed", [](const Reconstruction& r) {
         std::vector<uint8_t> o;
-        for (float c : r.run.scene.totalCount()) o.push_back(c > 0);
-        return volumeCopy(o, r.run.scene.grid);
+        for (float c : r.run.input->totalCount()) o.push_back(c > 0);
+        return volumeCopy(o, r.run.input->grid());
       }, "uint8 [z, y, x]: 1 where any sensor observed the voxel.")
       .def("class_meshes", [](const Reconstruction& r) {
         const nn::Reconstruction& x = r.run.reconstruction;
@@ -531,7 +531,7 @@ PYBIND11_MODULE(_semfuse, m) {
           if (py::isinstance<Reconstruction>(result)) {
             const auto& r = result.cast<const Reconstruction&>();
             labels = &r.run.reconstruction.labels;
-            for (float c : r.run.scene.totalCount()) observed.push_back(c > 0);
+            for (float c : r.run.input->totalCount()) observed.push_back(c > 0);
             set = r.labels;
           } else if (py::isinstance<Fusion>(result)) {
             const auto& f = result.cast<const Fusion&>();

@@ -153,4 +153,29 @@ FeatureVolume BlockVolume::features(const Grid& grid) const {
   return out;
 }
 
+std::vector<float> BlockVolume::count(const Grid& grid) const {
+  std::vector<float> out(static_cast<size_t>(grid.numVoxels()), 0.f);
+  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) { out[idx] = static_cast<float>(b.count[local]); });
+  return out;
+}
+
+bool BlockVolume::allocatedIn(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+  if ((hi.array() <= lo.array()).any()) return false;
+  const Eigen::Vector3i b0 = blockOf(lo), b1 = blockOf((hi.array() - 1).matrix());
+  const Eigen::Vector3i nb = b1 - b0 + Eigen::Vector3i::Ones();
+  // Probe the box's block positions, or scan the blocks when there are fewer of them.
+  if (int64_t(nb.x()) * nb.y() * nb.z() > static_cast<int64_t>(blocks_.size())) {
+    for (size_t s = 0; s < index_.size(); ++s) {
+      const Eigen::Vector3i& c = index_.coords(static_cast<int32_t>(s));
+      if ((c.array() >= b0.array()).all() && (c.array() <= b1.array()).all()) return true;
+    }
+    return false;
+  }
+  for (int z = b0.z(); z <= b1.z(); ++z)
+    for (int y = b0.y(); y <= b1.y(); ++y)
+      for (int x = b0.x(); x <= b1.x(); ++x)
+        if (index_.find({x, y, z}) != BlockIndex::kAbsent) return true;
+  return false;
+}
+
 }  // namespace semfuse::core

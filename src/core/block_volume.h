@@ -78,6 +78,11 @@ class BlockVolume {
   SemanticVolume semantic(const Grid& grid) const;
   TsdfVolume tsdf(const Grid& grid) const;
   FeatureVolume features(const Grid& grid) const;
+  /// The observation counts alone (what semantic(grid).count holds, as floats).
+  std::vector<float> count(const Grid& grid) const;
+  /// Whether an allocated block overlaps the lattice voxel box [lo, hi) (every allocated block
+  /// holds an observed voxel, releaseUnused).
+  bool allocatedIn(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
 
  private:
   /// Calls fn(block, block-local voxel index, dense index) for every voxel of `grid` that lies

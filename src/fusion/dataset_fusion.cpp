@@ -1,6 +1,8 @@
 #include "fusion/dataset_fusion.h"
 
+#include "core/memory.h"
 #include "core/timer.h"
+#include "fusion/fused_scene_tiles.h"
 
 #include <algorithm>
 #include <cmath>
@@ -84,18 +86,11 @@ core::SceneVolumes sceneVolumes(const MultiSensorFuser& fuser, const core::Label
   core::SceneVolumes scene;
   scene.grid = fuser.grid();
   scene.labels = labels;
-  for (size_t s = 0; s < fuser.numSensors(); ++s) {
-    core::SensorVolumes v;
-    v.name = fuser.sensorName(s);
-    v.data_term = fuser.semantic(s).normalisedDataTerm();
-    const auto& count = fuser.semantic(s).count;
-    v.count.assign(count.begin(), count.end());
-    if (fuser.featuresEnabled()) {
-      v.features = fuser.features(s).features();
-      v.mean_depth = fuser.features(s).meanDepth();
-    }
-    scene.sensors.push_back(std::move(v));
-  }
+  const uint64_t per_sensor = 4 * (uint64_t(labels.numLabels()) + 1 + (fuser.featuresEnabled() ? core::kNumFeatures + 1 : 0));
+  core::checkAllocation(uint64_t(scene.grid.numVoxels()) * per_sensor * fuser.numSensors(),
+                        "the dense input volumes of " + scene.grid.describe());
+  for (size_t s = 0; s < fuser.numSensors(); ++s)
+    scene.sensors.push_back(sensorVolumes(fuser.sensorName(s), fuser.blocks(s), scene.grid));
   return scene;
 }
 

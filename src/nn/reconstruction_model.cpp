@@ -67,18 +67,6 @@ std::vector<SensorTensors> sceneTensors(const SemanticFusionNetImpl& net, const 
   return out;
 }
 
-std::vector<SensorTensors> sliceSensors(const std::vector<SensorTensors>& sensors,
-                                        const std::array<int64_t, 3>& b,
-                                        const std::array<int64_t, 3>& e) {
-  auto cut = [&](const torch::Tensor& t) {
-    if (!t.defined()) return t;
-    return t.slice(2, b[0], e[0]).slice(3, b[1], e[1]).slice(4, b[2], e[2]);
-  };
-  std::vector<SensorTensors> out;
-  for (const auto& s : sensors) out.push_back({cut(s.data_term), cut(s.features), cut(s.count), cut(s.weight)});
-  return out;
-}
-
 void writeCheckpoint(const std::string& path, SemanticFusionNetImpl& net,
                      const nlohmann::json& training, torch::optim::Optimizer* optimizer,
                      const std::vector<torch::Tensor>* ema) {
@@ -214,9 +202,9 @@ void ReconstructionModel::useSensors(const std::vector<std::string>& sensors) {
   }
 }
 
-void ReconstructionModel::checkCompatible(const core::SceneVolumes& scene, const std::string& what) const {
+void ReconstructionModel::checkCompatible(const core::SceneTiles& scene, const std::string& what) const {
   const ModelConfig& c = config();
-  const std::string labels = scene.labels.mismatch(c.labels);
+  const std::string labels = scene.labels().mismatch(c.labels);
   if (!labels.empty())
     throw core::ModelError(what + " does not have the model's classes: " + labels +
                            " (the model was trained on other classes)");
@@ -224,17 +212,21 @@ void ReconstructionModel::checkCompatible(const core::SceneVolumes& scene, const
     const int s = scene.findSensor(name);
     if (s < 0) {
       std::string have;
-      for (const auto& v : scene.sensors) have += (have.empty() ? "" : ", ") + v.name;
+      for (const auto& v : scene.sensors()) have += (have.empty() ? "" : ", ") + v.name;
       throw core::ModelError(what + " lacks sensor '" + name + "' the model was trained with (has: " +
                              have + ")");
     }
-    if (c.fusion == SensorFusion::kLearned && scene.sensors[static_cast<size_t>(s)].features.empty())
+    if (c.fusion == SensorFusion::kLearned && !scene.sensors()[static_cast<size_t>(s)].features)
       throw core::ModelError(what + ": sensor '" + name + "' was fused without the features the " +
                              "model's confidence network needs");
   }
-  if (std::abs(scene.grid.voxel_size_m - c.voxel_size_m) > 1e-6 * c.voxel_size_m)
+  if (std::abs(scene.grid().voxel_size_m - c.voxel_size_m) > 1e-6 * c.voxel_size_m)
     std::fprintf(stderr, "warning: %s has %.4g m voxels, the model was trained at %.4g m\n",
-                 what.c_str(), scene.grid.voxel_size_m, c.voxel_size_m);
+                 what.c_str(), scene.grid().voxel_size_m, c.voxel_size_m);
+}
+
+void ReconstructionModel::checkCompatible(const core::SceneVolumes& scene, const std::string& what) const {
+  checkCompatible(core::DenseSceneTiles(scene), what);
 }
 
 uint64_t ReconstructionModel::inferenceBytesPerVoxel() const {
@@ -254,22 +246,26 @@ uint64_t ReconstructionModel::inferenceBytesPerVoxel() const {
 Reconstruction ReconstructionModel::reconstruct(const core::SceneVolumes& scene,
                                                 const ReconstructOptions& options) const {
   scene.validate();
+  return reconstruct(core::DenseSceneTiles(scene), options);
+}
+
+Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
+                                                const ReconstructOptions& options) const {
   checkCompatible(scene, "the scene");
   auto& net = *impl_->net;
   const ModelConfig& c = config();
   const int64_t K = c.labels.numLabels(), m = c.levelMultiple();
+  const bool learned = c.fusion == SensorFusion::kLearned;
   torch::InferenceMode inference;
 
-  // Whole-scene tensors, zero-padded (= unobserved) to the level multiple.
-  std::vector<internal::SensorTensors> full = internal::sceneTensors(net, scene);
-  for (auto& s : full) {
-    s.data_term = internal::padToMultiple(s.data_term, m);
-    s.count = internal::padToMultiple(s.count, m);
-    if (s.features.defined()) s.features = internal::padToMultiple(s.features, m);
-    if (s.weight.defined()) s.weight = internal::padToMultiple(s.weight, m);
-  }
-  const int64_t nz = scene.grid.dims.z(), ny = scene.grid.dims.y(), nx = scene.grid.dims.x();
+  // The scene is padded to the level multiple with unobserved voxels (tile boxes reaching past
+  // it are cut with zeros there).
+  const core::Grid& grid = scene.grid();
+  const int64_t nz = grid.dims.z(), ny = grid.dims.y(), nx = grid.dims.x();
   const int64_t pz = ceilTo(nz, m), py = ceilTo(ny, m), px = ceilTo(nx, m);
+  const int64_t V = grid.numVoxels();
+  core::checkAllocation(static_cast<uint64_t>(V) * (4 * K + 1 + (learned ? 4 * c.sensors.size() : 0)),
+                        "the reconstruction of " + grid.describe());
 
   // Tiles over x and y; every boundary is a multiple of m so that the coarse grids of a tile
   // coincide with the untiled scene's.
@@ -291,15 +287,23 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneVolumes& scene,
   const int64_t tiles_x = tile ? (px + tile - 1) / tile : 1;
 
   Reconstruction out;
-  out.grid = scene.grid;
+  out.grid = grid;
   out.num_labels = static_cast<int>(K);
   out.tiles = static_cast<int>(tiles_x * tiles_y);
   out.tile_voxels = static_cast<int>(tile);
   out.margin_voxels = tile ? static_cast<int>(margin) : 0;
-  out.probabilities.assign(static_cast<size_t>(scene.grid.numVoxels() * K), 0.f);
-  const bool learned = c.fusion == SensorFusion::kLearned;
-  if (learned)
-    out.confidences.assign(c.sensors.size(), std::vector<float>(static_cast<size_t>(scene.grid.numVoxels()), 0.f));
+  out.probabilities.assign(static_cast<size_t>(V * K), 0.f);
+  if (learned) out.confidences.assign(c.sensors.size(), std::vector<float>(static_cast<size_t>(V), 0.f));
+
+  // The cores a tile without data produces depend only on its box's shape and where the core
+  // sits in it: computed once and kept for the tiles of a row (interior, edges and corners give
+  // at most three shapes per row).
+  struct Response {
+    std::array<int64_t, 6> shape;  // box height and width, core offset and size in y and x
+    torch::Tensor probabilities;
+    std::vector<torch::Tensor> confidences;
+  };
+  std::vector<Response> without_data;
 
   const size_t total = static_cast<size_t>(out.tiles) * static_cast<size_t>(c.iterations);
   size_t done = 0;
@@ -307,54 +311,79 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneVolumes& scene,
     for (int64_t tx = 0; tx < tiles_x; ++tx) {
       const int64_t y0 = tile ? ty * tile : 0, y1 = tile ? std::min(py, y0 + tile) : py;
       const int64_t x0 = tile ? tx * tile : 0, x1 = tile ? std::min(px, x0 + tile) : px;
-      const std::array<int64_t, 3> rb{0, std::max<int64_t>(0, y0 - margin), std::max<int64_t>(0, x0 - margin)};
-      const std::array<int64_t, 3> re{pz, std::min(py, y1 + margin), std::min(px, x1 + margin)};
-      const auto sensors = internal::sliceSensors(full, rb, re);
-      std::vector<torch::Tensor> conf;
-      const torch::Tensor f = net.fuse(sensors, learned ? &conf : nullptr);
-      auto& pd = *net.net();
-      torch::Tensor u0;
-      {
-        // The fused kernels run the same iteration as PrimalDualNetImpl::iterate (tested to
-        // float precision) several times faster on whole scenes; they hold only the state.
-        if (internal::FusedPrimalDual::supports(K)) {
-          internal::FusedPrimalDual solver(pd, pd.encode(f));  // f̃ is freed once copied
-          for (int64_t i = 0; i < c.iterations; ++i) {
-            solver.iterate();
-            if (options.progress) options.progress(++done, total);
+      const int64_t by0 = std::max<int64_t>(0, y0 - margin), by1 = std::min(py, y1 + margin);
+      const int64_t bx0 = std::max<int64_t>(0, x0 - margin), bx1 = std::min(px, x1 + margin);
+      // The tile's core inside the real scene.
+      const int64_t cy0 = y0 - by0, cx0 = x0 - bx0;
+      const int64_t cy1 = std::min(y1, ny), cx1 = std::min(x1, nx);
+      if (cy1 <= y0 || cx1 <= x0) {
+        done += static_cast<size_t>(c.iterations);
+        continue;
+      }
+      const Eigen::Vector3i lo(static_cast<int>(bx0), static_cast<int>(by0), 0);
+      const Eigen::Vector3i hi(static_cast<int>(bx1), static_cast<int>(by1), static_cast<int>(pz));
+      const std::array<int64_t, 6> shape{by1 - by0, bx1 - bx0, cy0, cx0, cy1 - y0, cx1 - x0};
+      const bool observed = scene.observedIn(lo, hi);
+      if (!observed) ++out.tiles_without_data;
+      const auto known = std::find_if(without_data.begin(), without_data.end(),
+                                      [&](const Response& r) { return r.shape == shape; });
+      Response computed;
+      const Response* response = nullptr;
+      if (!observed && known != without_data.end()) {
+        response = &*known;
+        done += static_cast<size_t>(c.iterations);
+        if (options.progress) options.progress(done, total);
+      } else {
+        const auto sensors = internal::sceneTensors(net, scene.cut(lo, hi));
+        std::vector<torch::Tensor> conf;
+        const torch::Tensor f = net.fuse(sensors, learned ? &conf : nullptr);
+        auto& pd = *net.net();
+        torch::Tensor u0;
+        {
+          // The fused kernels run the same iteration as PrimalDualNetImpl::iterate (tested to
+          // float precision) several times faster on whole scenes; they hold only the state.
+          if (internal::FusedPrimalDual::supports(K)) {
+            internal::FusedPrimalDual solver(pd, pd.encode(f));  // f̃ is freed once copied
+            for (int64_t i = 0; i < c.iterations; ++i) {
+              solver.iterate();
+              if (options.progress) options.progress(++done, total);
+            }
+            u0 = solver.finestPrimal();
+          } else {
+            const std::vector<torch::Tensor> f_tilde = pd.encode(f);
+            internal::PrimalDualState state = pd.initialState(f_tilde);
+            for (int64_t i = 0; i < c.iterations; ++i) {
+              pd.iterate(state, f_tilde);
+              if (options.progress) options.progress(++done, total);
+            }
+            u0 = state.u[0];
           }
-          u0 = solver.finestPrimal();
-        } else {
-          const std::vector<torch::Tensor> f_tilde = pd.encode(f);
-          internal::PrimalDualState state = pd.initialState(f_tilde);
-          for (int64_t i = 0; i < c.iterations; ++i) {
-            pd.iterate(state, f_tilde);
-            if (options.progress) options.progress(++done, total);
-          }
-          u0 = state.u[0];
+        }
+        // Cores with the label (or nothing) fastest.
+        auto core_of = [&](const torch::Tensor& t) {
+          return t.slice(2, 0, nz).slice(3, cy0, cy0 + (cy1 - y0)).slice(4, cx0, cx0 + (cx1 - x0))
+              .permute({0, 2, 3, 4, 1}).contiguous();
+        };
+        computed = {shape, core_of(torch::softmax(pd.logits(u0), 1)), {}};
+        for (const auto& cs : conf) computed.confidences.push_back(core_of(cs));
+        response = &computed;
+        if (!observed) {
+          if (without_data.size() == 3) without_data.erase(without_data.begin());
+          without_data.push_back(std::move(computed));
+          response = &without_data.back();
         }
       }
-      const torch::Tensor p = torch::softmax(pd.logits(u0), 1);
 
-      // Copy the tile's core (inside the real scene) into the output, label fastest.
-      const int64_t cy0 = y0 - rb[1], cx0 = x0 - rb[2];
-      const int64_t cy1 = std::min(y1, ny), cx1 = std::min(x1, nx);
-      if (cy1 <= y0 || cx1 <= x0) continue;
-      auto core_of = [&](const torch::Tensor& t) {
-        return t.slice(2, 0, nz).slice(3, cy0, cy0 + (cy1 - y0)).slice(4, cx0, cx0 + (cx1 - x0))
-            .permute({0, 2, 3, 4, 1}).contiguous();
-      };
-      const torch::Tensor pc = core_of(p);
-      const float* src = pc.data_ptr<float>();
+      // Copy the core into the output.
+      const float* src = response->probabilities.data_ptr<float>();
       const int64_t w = cx1 - x0;
       for (int64_t z = 0; z < nz; ++z)
         for (int64_t y = y0; y < cy1; ++y) {
           const float* row = src + ((z * (cy1 - y0) + (y - y0)) * w) * K;
           std::copy(row, row + w * K, out.probabilities.begin() + ((z * ny + y) * nx + x0) * K);
         }
-      for (size_t s = 0; s < conf.size(); ++s) {
-        const torch::Tensor cc = core_of(conf[s]);
-        const float* cs = cc.data_ptr<float>();
+      for (size_t s = 0; s < response->confidences.size(); ++s) {
+        const float* cs = response->confidences[s].data_ptr<float>();
         for (int64_t z = 0; z < nz; ++z)
           for (int64_t y = y0; y < cy1; ++y) {
             const float* row = cs + (z * (cy1 - y0) + (y - y0)) * w;
@@ -363,8 +392,7 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneVolumes& scene,
       }
     }
 
-  out.labels = core::LabelVolume(scene.grid);
-  const int64_t V = scene.grid.numVoxels();
+  out.labels = core::LabelVolume(grid);
 #pragma omp parallel for schedule(static)
   for (int64_t v = 0; v < V; ++v) {
     const float* p = out.probabilities.data() + v * K;

@@ -4,6 +4,7 @@
 
 #include "core/label_volume.h"
 #include "nn/model_config.h"
+#include "core/scene_tiles.h"
 #include "core/scene_volumes.h"
 
 #include <nlohmann/json.hpp>
@@ -41,6 +42,9 @@ struct Reconstruction {
   /// Learned models: c_s per voxel for every model sensor (0 where unobserved); else empty.
   std::vector<std::vector<float>> confidences;
   int tiles = 1;
+  /// Tiles whose box (margin included) no sensor observed: they take the network's response to
+  /// no data, computed once per tile shape instead of once per tile.
+  int tiles_without_data = 0;
   int tile_voxels = 0;  ///< core tile size used (0 when untiled)
   int margin_voxels = 0;
 };
@@ -72,8 +76,12 @@ class ReconstructionModel {
 
   /// Throws core::ModelError (mentioning `what`, e.g. the dataset) when the scene's classes or
   /// sensors do not match the model, or a learned model lacks the features it needs.
+  void checkCompatible(const core::SceneTiles& scene, const std::string& what) const;
   void checkCompatible(const core::SceneVolumes& scene, const std::string& what) const;
-  /// Runs the model on the whole scene (padded to the level multiple, tiled if needed).
+  /// Runs the model on the whole scene (padded to the level multiple, tiled if needed), reading
+  /// each tile's box, margin included, from `scene` when it runs. Only the output is dense over
+  /// the whole scene; throws std::invalid_argument naming the grid when it does not fit in memory.
+  Reconstruction reconstruct(const core::SceneTiles& scene, const ReconstructOptions& options = {}) const;
   Reconstruction reconstruct(const core::SceneVolumes& scene, const ReconstructOptions& options = {}) const;
   /// Estimated peak bytes per voxel of inference (used to choose tiles).
   uint64_t inferenceBytesPerVoxel() const;

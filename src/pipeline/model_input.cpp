@@ -1,6 +1,7 @@
 #include "pipeline/model_input.h"
 
 #include "core/error.h"
+#include "fusion/fused_scene_tiles.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -20,19 +21,17 @@ io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::
   return key;
 }
 
-core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
-                                  const std::vector<std::string>& sensors,
-                                  const ModelInputSettings& settings, const std::string& cache_dir,
-                                  const fusion::ProgressFn& progress) {
-  SEMFUSE_CHECK(!sensors.empty(), "fuseModelInput: no sensors");
-  std::vector<const core::SensorStream*> streams, with_frames;
-  for (const auto& name : sensors) {
-    streams.push_back(&dataset.sensor(name));  // throws, listing the available sensors
-    if (streams.back()->size() > 0) with_frames.push_back(streams.back());
-  }
-  if (with_frames.empty())
-    throw std::invalid_argument("dataset '" + dataset.root + "': none of the sensors has frames");
+namespace {
 
+/// The model's sensors of `dataset` (unknown names throw, listing the available ones) and the
+/// fusion options of `settings` on the grid chooseSceneGrid picks; throws when none of the
+/// sensors has frames.
+fusion::DatasetFusionOptions inputFusionOptions(const core::Dataset& dataset, const std::vector<std::string>& sensors,
+                                                const ModelInputSettings& settings) {
+  SEMFUSE_CHECK(!sensors.empty(), "fuseModelInput: no sensors");
+  bool any_frames = false;
+  for (const auto& name : sensors) any_frames |= dataset.sensor(name).size() > 0;
+  if (!any_frames) throw std::invalid_argument("dataset '" + dataset.root + "': none of the sensors has frames");
   fusion::DatasetFusionOptions options;
   options.voxel_size_m = settings.voxel_size_m;
   options.integrator.band_voxels = settings.band_voxels;
@@ -40,39 +39,55 @@ core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
   options.frame_step = settings.frame_step;
   options.split_views = settings.split_views;
   options.grid = fusion::chooseSceneGrid(dataset, options).grid;
+  return options;
+}
 
-  core::SceneVolumes scene;
-  scene.labels = dataset.labels;
-  const int K = scene.labels.numLabels();
+void warnNoFrames(const std::string& sensor, const core::Dataset& dataset) {
+  std::fprintf(stderr, "warning: sensor '%s' of %s has no frames; its data term is empty\n", sensor.c_str(),
+               dataset.root.c_str());
+}
+
+}  // namespace
+
+std::unique_ptr<core::SceneTiles> fuseModelInputTiles(const core::Dataset& dataset,
+                                                      const std::vector<std::string>& sensors,
+                                                      const ModelInputSettings& settings,
+                                                      const fusion::ProgressFn& progress) {
+  fusion::DatasetFusionOptions options = inputFusionOptions(dataset, sensors, settings);
+  for (const auto& name : sensors) {
+    if (dataset.sensor(name).size() > 0)
+      options.sensors.push_back(name);
+    else
+      warnNoFrames(name, dataset);
+  }
+  fusion::DatasetFusion fused = fusion::fuseDataset(dataset, options, progress);
+  return std::make_unique<fusion::FusedSceneTiles>(std::move(fused.fuser), dataset.labels, sensors);
+}
+
+core::SceneVolumes fuseModelInput(const core::Dataset& dataset,
+                                  const std::vector<std::string>& sensors,
+                                  const ModelInputSettings& settings, const std::string& cache_dir,
+                                  const fusion::ProgressFn& progress) {
+  fusion::DatasetFusionOptions options = inputFusionOptions(dataset, sensors, settings);
   if (!options.grid) {
     // Unbounded: the grid is what the sensors observe together, known only once they are all
     // fused (so no cache, which is keyed by the grid).
-    for (const auto* s : with_frames) options.sensors.push_back(s->info().name);
-    const fusion::DatasetFusion fused = fusion::fuseDataset(dataset, options, progress);
-    const core::SceneVolumes all = fusion::sceneVolumes(*fused.fuser, scene.labels);
-    scene.grid = all.grid;
-    for (const auto& name : sensors) {
-      const int i = all.findSensor(name);
-      if (i >= 0) {
-        scene.sensors.push_back(all.sensors[static_cast<size_t>(i)]);
-      } else {
-        std::fprintf(stderr, "warning: sensor '%s' of %s has no frames; its data term is empty\n", name.c_str(),
-                     dataset.root.c_str());
-        scene.sensors.push_back(core::SensorVolumes::unobserved(name, scene.grid, K, settings.features));
-      }
-    }
+    const auto tiles = fuseModelInputTiles(dataset, sensors, settings, progress);
+    core::SceneVolumes scene = tiles->cut(Eigen::Vector3i::Zero(), tiles->grid().dims);
     scene.validate();
     return scene;
   }
+  core::SceneVolumes scene;
+  scene.labels = dataset.labels;
+  const int K = scene.labels.numLabels();
   scene.grid = *options.grid;
   if (dataset.ground_truth && dataset.ground_truth->grid == scene.grid) scene.ground_truth = dataset.ground_truth;
 
   // Slots in the caller's order: cached or frameless sensors now, the others after fusing.
   std::vector<std::optional<core::SensorVolumes>> slots(sensors.size());
   for (size_t i = 0; i < sensors.size(); ++i) {
-    if (streams[i]->size() == 0) {
-      std::fprintf(stderr, "warning: sensor '%s' of %s has no frames; its data term is empty\n",
-                   sensors[i].c_str(), dataset.root.c_str());
+    if (dataset.sensor(sensors[i]).size() == 0) {
+      warnNoFrames(sensors[i], dataset);
       slots[i] = core::SensorVolumes::unobserved(sensors[i], scene.grid, K, settings.features);
     } else if (!cache_dir.empty()) {
       slots[i] = io::readSensorCache(io::sceneCachePath(cache_dir, sensors[i], sensorCacheKey(settings, sensors[i])), scene.grid,

@@ -3,10 +3,12 @@
 /// from / written to the fused-scene cache when one is given.
 
 #include "core/dataset.h"
+#include "core/scene_tiles.h"
 #include "core/scene_volumes.h"
 #include "fusion/dataset_fusion.h"
 #include "io/scene_cache.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -27,6 +29,14 @@ struct ModelInputSettings {
 
 /// The fused-scene cache key of `sensor`'s volumes under `settings` (its view part included).
 io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::string& sensor);
+
+/// Fuses `sensors` of `dataset` (all of them in one pass, bounded or not as fuseModelInput
+/// decides, no cache) and keeps the fused blocks, from which the networks cut their tiles
+/// (fusion/fused_scene_tiles.h): nothing is dense over the whole scene. Errors as fuseModelInput.
+std::unique_ptr<core::SceneTiles> fuseModelInputTiles(const core::Dataset& dataset,
+                                                      const std::vector<std::string>& sensors,
+                                                      const ModelInputSettings& settings,
+                                                      const fusion::ProgressFn& progress = {});
 
 /// Fuses `sensors` of `dataset` on the grid fusion::chooseSceneGrid picks (the ground truth's
 /// when it has one at this voxel size; the ground truth is then attached), or unbounded on the

@@ -38,10 +38,10 @@ core::ColorImage horizontalSlices(const std::vector<float>& c, const core::Grid&
 
 /// Confidence pictures (slices at 20 %, 40 %, 60 % of the height) and their summary records.
 nlohmann::json writeConfidences(const std::string& dir, const nn::Reconstruction& r,
-                                const core::SceneVolumes& scene, const std::vector<std::string>& sensors) {
+                                const core::SceneTiles& input, const std::vector<std::string>& sensors) {
   nlohmann::json records = nlohmann::json::array();
   for (size_t s = 0; s < r.confidences.size(); ++s) {
-    const auto& count = scene.sensors[static_cast<size_t>(scene.findSensor(sensors[s]))].count;
+    const std::vector<float> count = input.count(static_cast<size_t>(input.findSensor(sensors[s])));
     const ConfidenceStats stats = confidenceStats(r.confidences[s], count);
     const std::string file = "confidence_" + fileSafe(sensors[s]) + ".png";
     io::writePng(dir + "/" + file,
@@ -129,11 +129,14 @@ ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std:
   };
   ReconstructedScene out;
   out.split_views = settings.split_views;
-  out.scene = fuseModelInput(dataset, config.sensors, settings, "", fuse_progress);
-  applyFusionWeighting(out.scene, dataset, request.weighting);
+  out.input = fuseModelInputTiles(dataset, config.sensors, settings, fuse_progress);
+  if (hand_crafted)
+    out.input->setCutTransform([&dataset, w = request.weighting](core::SceneVolumes& tile) {
+      applyFusionWeighting(tile, dataset, w);
+    });
   out.fuse_seconds = fusing.seconds();
-  model.checkCompatible(out.scene, "dataset '" + dataset.root + "'");
-  progress.report("grid: " + out.scene.grid.describe());
+  model.checkCompatible(*out.input, "dataset '" + dataset.root + "'");
+  progress.report("grid: " + out.input->grid().describe());
 
   nn::ReconstructOptions ro;
   ro.tile_voxels = request.tile_voxels;
@@ -142,7 +145,7 @@ ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std:
     if (progress.stage) progress.stage("reconstruct", done, n);
   };
   const core::Stopwatch network;
-  out.reconstruction = model.reconstruct(out.scene, ro);
+  out.reconstruction = model.reconstruct(*out.input, ro);
   out.network_seconds = network.seconds();
   return out;
 }
@@ -154,7 +157,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   const core::Stopwatch total;
   const ReconstructedScene run = reconstructDataset(model, model_path, dataset, request, progress);
   const nn::ModelConfig& config = model.config();
-  const core::SceneVolumes& scene = run.scene;
+  const core::SceneTiles& input = *run.input;
   const nn::Reconstruction& r = run.reconstruction;
   const double fuse_s = run.fuse_seconds, net_s = run.network_seconds;
 
@@ -163,10 +166,10 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   io::ResultVolumesWriter volumes(r.grid);
   volumes.add("labels", r.labels.labels);
   volumes.add("probabilities", r.probabilities, K);
-  volumes.add("count", scene.totalCount());
+  volumes.add("count", input.totalCount());
   for (size_t s = 0; s < r.confidences.size(); ++s) volumes.add("confidence_" + config.sensors[s], r.confidences[s]);
   volumes.write(dir + "/volumes.npz");
-  const nlohmann::json confidences = writeConfidences(dir, r, scene, config.sensors);
+  const nlohmann::json confidences = writeConfidences(dir, r, input, config.sensors);
   const nlohmann::json meshes =
       writeClassMeshes(dir, mesh::probabilityClassSurfaces(r.probabilities, r.labels, dataset.labels), dataset.labels);
   const double write_s = writing.seconds();
@@ -179,7 +182,8 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   summary["frame_step"] = request.frame_step;
   summary["weighting"] = toString(request.weighting);
   summary["split_views"] = run.split_views;
-  summary["tiles"] = {{"count", r.tiles}, {"tile_voxels", r.tile_voxels}, {"margin_voxels", r.margin_voxels}};
+  summary["tiles"] = {{"count", r.tiles}, {"without_data", r.tiles_without_data}, {"tile_voxels", r.tile_voxels},
+                      {"margin_voxels", r.margin_voxels}};
   summary["confidences"] = confidences;
   summary["meshes"] = meshes;
   summary["label_counts"] = io::labelCountsJson(r.labels.labels, dataset.labels);

@@ -10,6 +10,7 @@
 #include "pipeline/fusion_weights.h"
 #include "pipeline/job_progress.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -62,14 +63,16 @@ struct ReconstructReport {
 
 /// A dataset run through a model, in memory.
 struct ReconstructedScene {
-  core::SceneVolumes scene;  ///< the model's input, hand-crafted weights applied
+  /// The model's input, read tile by tile (hand-crafted weights applied to every tile).
+  std::unique_ptr<core::SceneTiles> input;
   nn::Reconstruction reconstruction;
   std::vector<std::string> split_views;
   double fuse_seconds = 0, network_seconds = 0;
 };
 
-/// Fuses the model's sensors of `dataset` (pipeline/model_input.h, the model's band and voxel
-/// size) and runs the model on the whole scene (tiled when it does not fit). Throws
+/// Fuses the model's sensors of `dataset` (pipeline/fuseModelInputTiles, the model's band and
+/// voxel size) and runs the model on the whole scene (tiled when it does not fit, each tile cut
+/// from the fused blocks). Throws
 /// core::ModelError naming the dataset and model when they do not fit together; progress stages
 /// "fuse <sensor>" and "reconstruct".
 ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std::string& model_path,

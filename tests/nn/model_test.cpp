@@ -322,5 +322,40 @@ TEST(ReconstructionModel, TiledInferenceCoversEveryVoxelLikeUntiled) {
   EXPECT_GT(m.reconstruct(scene, budget).tiles, 1);
 }
 
+/// The dense tiles of a scene, claiming every box observed: every tile is run.
+class EveryTileRun : public core::DenseSceneTiles {
+ public:
+  using core::DenseSceneTiles::DenseSceneTiles;
+  bool observedIn(const Eigen::Vector3i&, const Eigen::Vector3i&) const override { return true; }
+};
+
+TEST(ReconstructionModel, TilesWithoutDataGetExactlyTheResponseOfRunningThem) {
+  ReconstructionModel m = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}, 6), 3);
+  core::SceneVolumes scene = randomScene({"k", "s"}, {61, 45, 11}, 5);
+  // Observations only in the corner x, y < 12.
+  for (auto& v : scene.sensors)
+    for (int64_t i = 0; i < scene.grid.numVoxels(); ++i) {
+      const Eigen::Vector3i c = scene.grid.coords(i);
+      if (c.x() < 12 && c.y() < 12) continue;
+      v.count[size_t(i)] = 0;
+      std::fill_n(v.data_term.begin() + i * 4, 4, 0.f);
+      std::fill_n(v.features.begin() + i * core::kNumFeatures, core::kNumFeatures, 0.f);
+    }
+  ReconstructOptions o;
+  o.tile_voxels = 8;
+  o.margin_voxels = 6;
+  size_t last_done = 0, last_total = 0;
+  o.progress = [&](size_t done, size_t total) { last_done = done, last_total = total; };
+  const Reconstruction skipped = m.reconstruct(core::DenseSceneTiles(scene), o);
+  const Reconstruction run = m.reconstruct(EveryTileRun(scene), o);
+  // 8 × 6 tiles of 8 voxels; a box (core ± 6) holds data when its core starts below 12 + 6.
+  EXPECT_EQ(skipped.tiles, 48);
+  EXPECT_EQ(skipped.tiles_without_data, 48 - 3 * 3);
+  EXPECT_EQ(run.tiles_without_data, 0);
+  EXPECT_EQ(last_done, last_total);
+  EXPECT_EQ(skipped.probabilities, run.probabilities);
+  EXPECT_EQ(skipped.confidences, run.confidences);
+}
+
 }  // namespace
 }  // namespace semfuse::nn

@@ -5,6 +5,7 @@
 #include "common/test_data.h"
 #include "common/wall_dataset.h"
 #include "core/feature_volume.h"
+#include "fusion/dataset_fusion.h"
 
 #include <gtest/gtest.h>
 
@@ -91,6 +92,50 @@ TEST(FuseModelInput, FramelessSensorsAreUnobservedButNotAlone) {
   EXPECT_EQ(idle.features.size(), size_t(scene.grid.numVoxels()) * core::kNumFeatures);
   EXPECT_THROW(fuseModelInput(ds, {"idle"}, s), std::invalid_argument);
   EXPECT_THROW(fuseModelInput(ds, {"lidar"}, s), std::invalid_argument);
+}
+
+TEST(FuseModelInputTiles, TilesCutFromTheBlocksEqualTheDenseInput) {
+  core::Dataset ds = test::wallDataset(2);
+  test::addWallSensor(ds, "far", 3, 2.5);
+  test::addWallSensor(ds, "idle", 0);
+  ModelInputSettings s;
+  s.voxel_size_m = 0.1;
+  const std::unique_ptr<core::SceneTiles> tiles = fuseModelInputTiles(ds, {"far", "cam", "idle"}, s);
+  ASSERT_EQ(tiles->sensors().size(), 3u);
+  EXPECT_EQ(tiles->sensors()[2].name, "idle");
+
+  // The dense reference: both sensors fused unbounded, then cut as a whole.
+  fusion::DatasetFusionOptions o;
+  o.voxel_size_m = 0.1;
+  o.features = true;
+  o.sensors = {"far", "cam"};
+  const fusion::DatasetFusion fused = fusion::fuseDataset(ds, o);
+  const core::SceneVolumes dense = fusion::sceneVolumes(*fused.fuser, ds.labels);
+  ASSERT_TRUE(tiles->grid() == dense.grid);
+  const core::DenseSceneTiles reference(dense);
+
+  // A box reaching past the grid on every side of x and y, and part of z.
+  const Eigen::Vector3i d = dense.grid.dims;
+  const Eigen::Vector3i lo(-3, -2, d.z() / 2), hi(d.x() + 4, d.y() + 1, d.z() + 2);
+  const core::SceneVolumes a = tiles->cut(lo, hi), b = reference.cut(lo, hi);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(a.sensors[i].data_term, b.sensors[i].data_term) << i;
+    EXPECT_EQ(a.sensors[i].count, b.sensors[i].count) << i;
+    EXPECT_EQ(a.sensors[i].features, b.sensors[i].features) << i;
+    EXPECT_EQ(a.sensors[i].mean_depth, b.sensors[i].mean_depth) << i;
+  }
+  const auto& idle = a.sensors[2].count;
+  EXPECT_TRUE(std::all_of(idle.begin(), idle.end(), [](float c) { return c == 0; }));
+  EXPECT_EQ(tiles->count(1), dense.sensors[1].count);
+
+  // observedIn never misses an observed voxel, and is false far from every block.
+  for (int z = -8; z < d.z(); z += 3)
+    for (int x = -8; x < d.x(); x += 3) {
+      const Eigen::Vector3i blo(x, 0, z), bhi(x + 3, d.y(), z + 3);
+      if (reference.observedIn(blo, bhi)) EXPECT_TRUE(tiles->observedIn(blo, bhi)) << x << " " << z;
+    }
+  EXPECT_FALSE(tiles->observedIn({-40, -40, -40}, {-20, -20, -20}));
+  EXPECT_TRUE(tiles->observedIn(Eigen::Vector3i::Zero(), d));
 }
 
 }  // namespace

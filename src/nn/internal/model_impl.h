@@ -24,11 +24,6 @@ namespace internal {
 /// ReconstructionModel::checkCompatible.
 std::vector<SensorTensors> sceneTensors(const SemanticFusionNetImpl& net, const core::SceneVolumes& scene);
 
-/// A box [begin, end) of spatial indices (z, y, x) of every tensor.
-std::vector<SensorTensors> sliceSensors(const std::vector<SensorTensors>& sensors,
-                                        const std::array<int64_t, 3>& begin,
-                                        const std::array<int64_t, 3>& end);
-
 /// Writes the model (config, training record, weights, optionally an optimiser's state and the
 /// moving average of the weights) to `path` atomically.
 void writeCheckpoint(const std::string& path, SemanticFusionNetImpl& net,
