@@ -1,7 +1,7 @@
 """One markdown table of the metrics of several models over the same rooms.
 
 Usage: python3 scripts/summarize_metrics.py OUTDIR NAME... [--paper NAME=VALUES ...] [--paper-heading TEXT]
-                                           [--paired A,B ...]
+                                           [--paired A,B ...] [--seeds LABEL=NAME,NAME,... ...]
 Reads OUTDIR/NAME/scene_*/metrics.json (semfuse eval) and prints, per model, the mean, the
 standard deviation over rooms and the per-room range of each score: the paper's protocol
 (visible ground truth) first, then the full ground truth. --paper adds the paper's figures for a
@@ -10,6 +10,11 @@ row in a last column, as given (e.g. "standard=0.837,1.606,0.79,0.96" for TP, di
 the table, the per-room differences A − B over the rooms both have (mean ± standard deviation,
 range, and in how many rooms A is ahead) — differences between models are paired: they share the
 rooms, whose spread is far larger than the models' difference.
+--seeds LABEL=N1,N2,N3 groups the models of one row trained with different seeds: after the
+table, the mean of each score over the rooms for every seed, and the mean, standard deviation
+and range of those means across the seeds (the training-seed spread). A --paired of two such
+labels pairs seed with seed (N1 of A with N1 of B, …): each seed's room-mean of the paired
+differences, and their mean, standard deviation and range across the seeds.
 """
 import json
 import pathlib
@@ -32,7 +37,7 @@ def main(argv):
     if len(argv) < 3:
         sys.exit(__doc__)
     out = pathlib.Path(argv[1])
-    names, paper, heading, paired = [], {}, "TP / dist / SA / FA", []
+    names, paper, heading, paired, seeds = [], {}, "TP / dist / SA / FA", [], {}
     args = iter(argv[2:])
     for a in args:
         if a == "--paper":
@@ -45,6 +50,11 @@ def main(argv):
             if not sep:
                 sys.exit("summarize_metrics.py: --paired takes A,B")
             paired.append((first, second))
+        elif a == "--seeds":
+            label, sep, members = next(args).partition("=")
+            if not sep or not members:
+                sys.exit("summarize_metrics.py: --seeds takes LABEL=NAME,NAME,...")
+            seeds[label] = members.split(",")
         else:
             names.append(a)
     extra = f" paper ({heading}) |" if paper else ""
@@ -62,8 +72,13 @@ def main(argv):
             spread = statistics.stdev(values) if len(values) > 1 else 0.0
             cells.append(f"{mean:.{digits}f} ± {spread:.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f})")
         print(f"| {name} | {len(rooms)} | " + " | ".join(cells) + " |" + (f" {paper.get(name, '–')} |" if paper else ""))
+    for label, members in seeds.items():
+        print_seed_spread(out, label, members)
     for first, second in paired:
-        print_paired(out, first, second)
+        if first in seeds and second in seeds:
+            print_seed_paired(out, first, seeds[first], second, seeds[second])
+        else:
+            print_paired(out, first, second)
 
 
 def load_rooms(out, name):
@@ -71,6 +86,44 @@ def load_rooms(out, name):
     if not files:
         sys.exit(f"summarize_metrics.py: no metrics under {out / name}")
     return {f.parent.name: json.loads(f.read_text()) for f in files}
+
+
+def spread(values):
+    """Mean ± standard deviation (range) of a few numbers."""
+    sd = statistics.stdev(values) if len(values) > 1 else 0.0
+    return statistics.fmean(values), sd, min(values), max(values)
+
+
+def print_seed_spread(out, label, members):
+    per_seed = [list(load_rooms(out, m).values()) for m in members]
+    print(f"\nSeeds of {label} ({', '.join(members)}), each the mean over its rooms:")
+    for key, heading, digits in COLUMNS:
+        means = [statistics.fmean(r[key] for r in rooms) for rooms in per_seed if all(key in r for r in rooms)]
+        if len(means) != len(members):
+            continue
+        m, sd, lo, hi = spread(means)
+        seeds_text = " / ".join(f"{v:.{digits + 1}f}" for v in means)
+        print(f"- {heading}: {seeds_text}; across seeds {m:.{digits + 1}f} ± {sd:.{digits + 1}f} "
+              f"(range {hi - lo:.{digits + 1}f})")
+
+
+def print_seed_paired(out, first, first_members, second, second_members):
+    if len(first_members) != len(second_members):
+        sys.exit(f"summarize_metrics.py: --paired {first},{second}: the seed groups differ in size")
+    pairs = [(load_rooms(out, a), load_rooms(out, b)) for a, b in zip(first_members, second_members)]
+    print(f"\nPaired seed by seed, {first} − {second} (each seed's mean over the rooms both have):")
+    for key, heading, digits in COLUMNS:
+        means = []
+        for a, b in pairs:
+            diffs = [a[r][key] - b[r][key] for r in sorted(set(a) & set(b)) if key in a[r] and key in b[r]]
+            if diffs:
+                means.append(statistics.fmean(diffs))
+        if len(means) != len(pairs):
+            continue
+        m, sd, lo, hi = spread(means)
+        seeds_text = " / ".join(f"{v:+.{digits + 1}f}" for v in means)
+        print(f"- {heading}: {seeds_text}; across seeds {m:+.{digits + 1}f} ± {sd:.{digits + 1}f} "
+              f"(range {lo:+.{digits + 1}f} … {hi:+.{digits + 1}f})")
 
 
 def print_paired(out, first, second):
