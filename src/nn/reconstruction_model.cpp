@@ -316,8 +316,9 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
       // The tile's core inside the real scene.
       const int64_t cy0 = y0 - by0, cx0 = x0 - bx0;
       const int64_t cy1 = std::min(y1, ny), cx1 = std::min(x1, nx);
-      if (cy1 <= y0 || cx1 <= x0) {
+      if (cy1 <= y0 || cx1 <= x0) {  // a tile of padding only
         done += static_cast<size_t>(c.iterations);
+        if (options.progress) options.progress(done, total);
         continue;
       }
       const Eigen::Vector3i lo(static_cast<int>(bx0), static_cast<int>(by0), 0);
