@@ -54,9 +54,11 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
       model, model_path, dataset, request, {command_line, a.format}, staging.path().string(),
       progress.callbacks());
   staging.commit();
-  if (!a.quiet)
-    std::fprintf(stderr, "wrote %s: volumes.npz, %zu meshes, %zu confidence maps, summary.json, index.html (%.1f s; network %.1f s, %d tile(s))\n",
-                 a.out.c_str(), r.meshes, r.confidence_maps, clock.seconds(), r.network_seconds, r.tiles);
+  if (!a.quiet) {
+    const std::string without_data = r.tiles_without_data ? ", " + std::to_string(r.tiles_without_data) + " without data" : "";
+    std::fprintf(stderr, "wrote %s: volumes.npz, %zu meshes, %zu confidence maps, summary.json, index.html (%.1f s; network %.1f s, %d tile(s)%s)\n",
+                 a.out.c_str(), r.meshes, r.confidence_maps, clock.seconds(), r.network_seconds, r.tiles, without_data.c_str());
+  }
 }
 
 }  // namespace
@@ -71,7 +73,8 @@ class, watertight), confidence_<sensor>.png (horizontal slices at 20/40/60 % hei
 index.html (a report to open in a browser: render, class legend, metrics once `eval` has run,
 confidence slices, links to the files).
 The whole scene is processed at once when it fits half the available memory, else in tiles
-(--tile) with --margin voxels of overlap (docs/model.md). Without --model a shipped model is used
+(--tile) with --margin voxels of overlap, each cut from the fused blocks when it runs; tiles that
+no sensor observed share one computed response (docs/model.md). Without --model a shipped model is used
 (models/README.md): the one trained for --sensors (models/<s1>+<s2>.learned.pt, else
 .standard.pt), else the single-sensor default (models/kinect.standard.pt).
 

@@ -193,7 +193,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   summary["timings_s"] = {{"fuse", fuse_s}, {"network", net_s}, {"write", write_s}, {"total", total.seconds()}};
   io::writeSummary(dir, summary);
   writeReport(dir);
-  return {r.grid, meshes.size(), confidences.size(), r.tiles, net_s};
+  return {r.grid, meshes.size(), confidences.size(), r.tiles, r.tiles_without_data, net_s};
 }
 
 }  // namespace semfuse::pipeline

@@ -58,6 +58,7 @@ struct ReconstructReport {
   core::Grid grid;
   size_t meshes = 0, confidence_maps = 0;
   int tiles = 1;
+  int tiles_without_data = 0;
   double network_seconds = 0;
 };
 

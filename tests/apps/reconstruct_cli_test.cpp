@@ -82,6 +82,8 @@ TEST_F(ReconstructCli, ReconstructWritesLabelsProbabilitiesConfidencesMeshes) {
   const nlohmann::json s = readJson(out / "summary.json");
   EXPECT_EQ(s["seed"], 4);
   EXPECT_EQ(s["sensors"].size(), 2u);
+  EXPECT_EQ(s["tiles"]["count"], 1);  // a room fits: untiled, and it holds data
+  EXPECT_EQ(s["tiles"]["without_data"], 0);
   for (const auto& m : s["meshes"]) {
     EXPECT_TRUE(m["watertight"].get<bool>()) << m["file"];
     EXPECT_TRUE(fs::exists(out / m["file"].get<std::string>()));
