@@ -110,6 +110,7 @@ Examples:
   semfuse train --data sim --sensors kinect --out kinect.pt --epochs 200 --lr 1e-3
   semfuse train --data sim --out kinect.pt --epochs 300 --lr 3e-3 --lr-decay-every 200
   semfuse train --data sim --sensors kinect,stereo-sgbm --features d,g,n --init-from kinect.pt --out ks.pt
+  semfuse train --data sim --sensors kinect,stereo-sgbm --features d,g,n,o,z --confidence-prior inverse-variance --init-from kinect.pt --out ks.prior.pt
   semfuse train --data sim --out k.pt --epochs 60 --accumulate 4 --warmup-steps 50 --schedule cosine
   semfuse train --data sim --frame-step 10 --target visible --sensors kinect,noisy-kinect --features d,g --out kn.pt
   semfuse train --data sim --geometry --sensors kinect --out kinect.geometry.pt    # K = 2, for 7-Scenes

@@ -12,6 +12,7 @@ void TrainingChoices::applyTo(nn::TrainingOptions& o) const {
   o.crop_sampling = nn::parseCropSampling(crop_sampling);
   o.class_weighting = nn::parseClassWeighting(class_weighting);
   o.schedule = nn::parseSchedule(schedule);
+  o.confidence_prior = confidence_prior == "inverse-variance";
 }
 
 void addTrainingOptions(CLI::App& cmd, nn::TrainingOptions& o, TrainingChoices& c) {
@@ -19,6 +20,10 @@ void addTrainingOptions(CLI::App& cmd, nn::TrainingOptions& o, TrainingChoices& 
   cmd.add_option("--data,-d", o.data_dir, "Generated scenes (semfuse simulate output)");
   cmd.add_option("--sensors", o.sensors, "Sensors, comma-separated")->delimiter(',')->capture_default_str();
   cmd.add_option("--features", c.features, "Confidence features: groups d,g,n,o,z[,count] (learned fusion; docs/model.md)");
+  cmd.add_option("--confidence-prior", c.confidence_prior,
+                 "Learned fusion: none | inverse-variance (confidences learn a correction of each sensor's "
+                 "1/sigma_z(D)^2 from its noise model, docs/model.md)")
+      ->check(CLI::IsMember({"none", "inverse-variance"}))->capture_default_str();
   cmd.add_option("--fusion", c.fusion, "standard | learned | auto (learned iff --features)")
       ->check(CLI::IsMember({"auto", "standard", "learned"}))->capture_default_str();
   cmd.add_option("--epochs,-e", o.epochs, "Epochs")->check(CLI::Range(1, 10000000))->capture_default_str();

@@ -19,6 +19,7 @@ struct TrainingChoices {
   std::string crop_sampling = "surface";
   std::string class_weighting = "none";
   std::string schedule = "step";
+  std::string confidence_prior = "none";
 
   /// Throws std::invalid_argument naming a bad value.
   void applyTo(nn::TrainingOptions& options) const;

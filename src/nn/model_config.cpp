@@ -2,6 +2,7 @@
 
 #include "core/feature_volume.h"
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -74,6 +75,16 @@ void ModelConfig::validate() const {
     throw std::invalid_argument("model config: voxel_size_m and band_voxels must be > 0");
   if (fusion == SensorFusion::kLearned && features.numInputs() == 0)
     throw std::invalid_argument("model config: a learned-confidence model needs feature groups");
+  if (!depth_sigma.empty()) {
+    if (fusion != SensorFusion::kLearned)
+      throw std::invalid_argument("model config: a depth-noise confidence prior needs learned fusion");
+    if (depth_sigma.size() != sensors.size())
+      throw std::invalid_argument("model config: depth_sigma needs one polynomial per sensor");
+    for (const auto& c : depth_sigma)
+      for (double d : {0.1, 1.0, 10.0})
+        if (!(core::depthSigma(c, d) > 0) || !std::isfinite(core::depthSigma(c, d)))
+          throw std::invalid_argument("model config: depth_sigma must be positive and finite over 0.1–10 m");
+  }
   for (size_t i = 0; i < sensors.size(); ++i)
     for (size_t j = i + 1; j < sensors.size(); ++j)
       if (sensors[i] == sensors[j])
@@ -102,7 +113,8 @@ nlohmann::json toJson(const ModelConfig& c) {
           {"softmax_scale", c.softmax_scale},
           {"exact_adjoint", c.exact_adjoint},
           {"voxel_size_m", c.voxel_size_m},
-          {"band_voxels", c.band_voxels}};
+          {"band_voxels", c.band_voxels},
+          {"depth_sigma", c.depth_sigma}};
 }
 
 ModelConfig modelConfigFromJson(const nlohmann::json& j) {
@@ -125,6 +137,8 @@ ModelConfig modelConfigFromJson(const nlohmann::json& j) {
     c.exact_adjoint = field("exact_adjoint").get<bool>();
     c.voxel_size_m = field("voxel_size_m").get<double>();
     c.band_voxels = field("band_voxels").get<double>();
+    // Absent from checkpoints written before the prior existed: no prior.
+    if (j.contains("depth_sigma")) c.depth_sigma = j.at("depth_sigma").get<std::vector<core::DepthSigmaPolynomial>>();
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(std::string("model config: ") + e.what());
   }

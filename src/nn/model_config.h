@@ -2,6 +2,7 @@
 /// @file What a trained model is: its label set, sensors, feature groups and solver settings.
 /// Torch-free; stored as JSON inside every checkpoint (docs/model.md).
 
+#include "core/depth_noise.h"
 #include "core/label_set.h"
 
 #include <nlohmann/json.hpp>
@@ -47,6 +48,12 @@ struct ModelConfig {
   /// The sensors the model was trained with, in input order (learned models need exactly these).
   std::vector<std::string> sensors;
   FeatureSelection features;
+  /// Learned models only, optional: each sensor's axial noise σ_z(D) (one polynomial per sensor,
+  /// in `sensors` order). Given, a confidence is a learned correction of the inverse-variance
+  /// weight, c_s = (σ_ref / σ_z,s(D̄))² · MLP_s(features) at the voxel's mean measured depth D̄
+  /// (feature 14); the MLP starts at ≈ 1, so training starts from the 1/σ² baseline instead of
+  /// from the uniform mean. Empty: c_s = MLP_s(features).
+  std::vector<core::DepthSigmaPolynomial> depth_sigma;
   // Solver (docs/method.md §5).
   int levels = 3;
   int iterations = 50;

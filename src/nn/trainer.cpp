@@ -151,7 +151,7 @@ O::Schedule parseSchedule(const std::string& s) { return parseEnum(s, kSchedules
 nlohmann::json toJson(const TrainingOptions& o) {
   return {{"data_dir", o.data_dir},       {"cache_dir", o.cache_dir},
           {"sensors", o.sensors},         {"fusion", toString(o.fusion)},
-          {"features", o.features.toString()},
+          {"features", o.features.toString()}, {"confidence_prior", o.confidence_prior},
           {"levels", o.levels},           {"iterations", o.iterations},
           {"epochs", o.epochs},           {"crops_per_scene", o.crops_per_scene},
           {"batch", o.batch},             {"crop", o.crop},
@@ -175,6 +175,7 @@ TrainingOptions trainingOptionsFromJson(const nlohmann::json& j) {
     o.sensors = j.at("sensors").get<std::vector<std::string>>();
     o.fusion = parseSensorFusion(j.at("fusion").get<std::string>());
     o.features = FeatureSelection::parse(j.at("features").get<std::string>());
+    o.confidence_prior = j.value("confidence_prior", false);  // absent before the prior existed
     o.levels = j.at("levels").get<int>();
     o.iterations = j.at("iterations").get<int>();
     o.epochs = j.at("epochs").get<int>();
@@ -245,6 +246,13 @@ struct Trainer::Impl {
     config.fusion = o.fusion;
     config.sensors = o.sensors;
     config.features = o.features;
+    if (o.confidence_prior) {
+      if (o.fusion != SensorFusion::kLearned)
+        throw std::invalid_argument("training: the confidence prior needs learned fusion (--features)");
+      if (scenes.depth_sigma.size() != o.sensors.size())
+        throw std::invalid_argument("training: the scene loader gave no depth noise for the confidence prior");
+      config.depth_sigma = scenes.depth_sigma;
+    }
     config.levels = o.levels;
     config.iterations = o.iterations;
     config.voxel_size_m = train_volumes.front().grid.voxel_size_m;

@@ -29,6 +29,9 @@ struct TrainingOptions {
   std::vector<std::string> sensors;
   SensorFusion fusion = SensorFusion::kStandard;
   FeatureSelection features;
+  /// Learned fusion: confidences as a learned correction of each sensor's inverse-variance
+  /// weight (ModelConfig::depth_sigma, from the loader's TrainingScenes::depth_sigma).
+  bool confidence_prior = false;
   int levels = 3;
   int iterations = 50;
   int epochs = 1000;           ///< one epoch = crops_per_scene crops from every training scene
@@ -150,6 +153,9 @@ struct TrainingScene {
 struct TrainingScenes {
   std::vector<TrainingScene> train;          ///< with the model's sensors and ground truth
   size_t num_val = 0;                        ///< validation scenes behind `validate`
+  /// Each sensor's depth noise as a quadratic (pipeline::depthSigmaPolynomial), in the
+  /// options' sensor order: what a run with TrainingOptions::confidence_prior needs.
+  std::vector<core::DepthSigmaPolynomial> depth_sigma;
   /// Scores the model on the validation scenes; empty when there are none.
   std::function<ValidationScores(const ReconstructionModel&)> validate;
 };

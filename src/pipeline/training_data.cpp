@@ -4,6 +4,7 @@
 #include "io/dataset_reader.h"
 #include "io/scene_cache.h"
 #include "io/splits.h"
+#include "pipeline/fusion_weights.h"
 #include "pipeline/model_input.h"
 
 #include <memory>
@@ -105,6 +106,8 @@ nn::TrainingSceneLoader trainingSceneLoader(const SceneLoadProgressFn& progress)
     nn::TrainingScenes scenes;
     for (const auto& name : splits.train) {
       auto [ds, target] = open(name);
+      if (o.confidence_prior && scenes.depth_sigma.empty())
+        for (const auto& s : o.sensors) scenes.depth_sigma.push_back(depthSigmaPolynomial(ds.sensor(s).info()));
       settings.voxel_size_m = target.grid.voxel_size_m;
       scenes.train.push_back(trainingScene(name, ds, std::move(target), o, settings, cache + "/" + name));
     }

@@ -181,19 +181,9 @@ TEST(SemanticFusionNet, HandCraftedWeightsGiveTheWeightedAverage) {
   EXPECT_THROW(learned->fuse({a, b}), std::invalid_argument);
 }
 
-// f = Σ_s c_s ∘ f_s / Σ_s c_s: constant confidences (last layer weights 0, bias c) give exact
-// values; c ≡ 1 is the standard mean above, and a voxel seen by one sensor keeps its data.
-TEST(SemanticFusionNet, LearnedFusionIsTheConfidenceWeightedAverage) {
-  internal::SemanticFusionNet net(config(SensorFusion::kLearned, {"a", "b"}));
-  const float c[] = {0.5f, 2.f};
-  {
-    torch::NoGradGuard no_grad;
-    for (size_t s = 0; s < 2; ++s) {
-      auto params = net->confidenceNet(s)->named_parameters();
-      params["fc4.weight"].zero_();
-      params["fc4.bias"].fill_(c[s]);
-    }
-  }
+/// Two sensors on three voxels (K = 4, all channels alike): a observes voxels 0 and 1 with data
+/// terms 1 and −1, b only voxel 0 with 3; random features.
+std::pair<internal::SensorTensors, internal::SensorTensors> threeVoxelSensors() {
   internal::SensorTensors a, b;
   a.data_term = torch::tensor({1.f, -1.f, 0.f}).view({1, 1, 1, 1, 3}).repeat({1, 4, 1, 1, 1});
   a.count = torch::tensor({2.f, 1.f, 0.f}).view({1, 1, 1, 1, 3});
@@ -201,6 +191,25 @@ TEST(SemanticFusionNet, LearnedFusionIsTheConfidenceWeightedAverage) {
   b.count = torch::tensor({5.f, 0.f, 0.f}).view({1, 1, 1, 1, 3});
   a.features = torch::randn({1, core::kNumFeatures, 1, 1, 3});
   b.features = torch::randn({1, core::kNumFeatures, 1, 1, 3});
+  return {a, b};
+}
+
+/// Confidence networks that output the constant c[s] (last layer: weights 0, bias c[s]).
+void setConstantConfidences(internal::SemanticFusionNet& net, const std::vector<float>& c) {
+  torch::NoGradGuard no_grad;
+  for (size_t s = 0; s < c.size(); ++s) {
+    auto params = net->confidenceNet(s)->named_parameters();
+    params["fc4.weight"].zero_();
+    params["fc4.bias"].fill_(c[s]);
+  }
+}
+
+// f = Σ_s c_s ∘ f_s / Σ_s c_s: constant confidences (last layer weights 0, bias c) give exact
+// values; c ≡ 1 is the standard mean above, and a voxel seen by one sensor keeps its data.
+TEST(SemanticFusionNet, LearnedFusionIsTheConfidenceWeightedAverage) {
+  internal::SemanticFusionNet net(config(SensorFusion::kLearned, {"a", "b"}));
+  setConstantConfidences(net, {0.5f, 2.f});
+  auto [a, b] = threeVoxelSensors();
   std::vector<torch::Tensor> confidences;
   const torch::Tensor f = net->fuse({a, b}, &confidences);
   EXPECT_FLOAT_EQ(f[0][2][0][0][0].item<float>(), (0.5f * 1 + 2.f * 3) / (0.5f + 2.f));
@@ -209,6 +218,43 @@ TEST(SemanticFusionNet, LearnedFusionIsTheConfidenceWeightedAverage) {
   ASSERT_EQ(confidences.size(), 2u);
   EXPECT_FLOAT_EQ(confidences[1][0][0][0][0][0].item<float>(), 2.f);
   EXPECT_FLOAT_EQ(confidences[1][0][0][0][0][1].item<float>(), 0.f);  // unobserved by b
+}
+
+// With a depth-noise prior, c_s = (σ_ref / σ_s(D))² · MLP_s: an MLP of constant 1 gives exactly
+// the inverse-variance weights at each voxel's mean measured depth D (feature 14).
+TEST(SemanticFusionNet, ADepthNoisePriorMakesConfidencesCorrectionsOfInverseVarianceWeights) {
+  ModelConfig c = config(SensorFusion::kLearned, {"a", "b"});
+  c.depth_sigma = {{0.001, 0.0, 0.002}, {0.0, 0.0, 0.01}};  // σ_a = 1 mm + 2 mm·D², σ_b = 1 cm·D²
+  internal::SemanticFusionNet net(c);
+  setConstantConfidences(net, {1.f, 1.f});
+  auto [a, b] = threeVoxelSensors();
+  const int z = core::kMeasuredDepthFeatures.first;
+  a.features[0][z] = torch::tensor({1.f, 2.f, 0.f}).view({1, 1, 3});
+  b.features[0][z] = torch::tensor({2.f, 0.f, 0.f}).view({1, 1, 3});
+  std::vector<torch::Tensor> confidences;
+  const torch::Tensor f = net->fuse({a, b}, &confidences);
+  const double wa1 = std::pow(0.01 / 0.003, 2), wa2 = std::pow(0.01 / 0.009, 2), wb2 = std::pow(0.01 / 0.04, 2);
+  EXPECT_NEAR(confidences[0][0][0][0][0][0].item<float>(), wa1, 1e-5 * wa1);
+  EXPECT_NEAR(confidences[0][0][0][0][0][1].item<float>(), wa2, 1e-5 * wa2);
+  EXPECT_EQ(confidences[0][0][0][0][0][2].item<float>(), 0.f);  // unobserved
+  EXPECT_NEAR(confidences[1][0][0][0][0][0].item<float>(), wb2, 1e-5 * wb2);
+  EXPECT_NEAR(f[0][2][0][0][0].item<float>(), (wa1 * 1 + wb2 * 3) / (wa1 + wb2), 1e-5);
+  EXPECT_FLOAT_EQ(f[0][2][0][0][1].item<float>(), -1.f);
+
+  // Recorded with the model; only for learned fusion, one positive polynomial per sensor.
+  EXPECT_EQ(modelConfigFromJson(toJson(c)).depth_sigma, c.depth_sigma);
+  nlohmann::json old = toJson(config(SensorFusion::kLearned, {"a", "b"}));
+  old.erase("depth_sigma");  // a checkpoint from before the prior: none
+  EXPECT_TRUE(modelConfigFromJson(old).depth_sigma.empty());
+  ModelConfig bad = c;
+  bad.depth_sigma.pop_back();
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = c;
+  bad.depth_sigma[1] = {0.0, -0.01, 0.0};
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = c;
+  bad.fusion = SensorFusion::kStandard;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 
 TEST(ConfidenceNet, ChunkedInferenceEqualsOneBatch) {

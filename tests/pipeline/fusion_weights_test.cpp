@@ -79,5 +79,21 @@ TEST(FusionWeights, NeedMeanDepthsAndANoiseModel) {
   EXPECT_THROW(parseFusionWeighting("magic"), std::invalid_argument);
 }
 
+TEST(FusionWeights, NoiseModelsAreQuadraticsInDepthThatAModelCanCarry) {
+  const core::Dataset ds = twoSensors("stereo-sgbm");
+  for (const auto& sensor : ds.sensors) {
+    const core::SensorInfo& info = sensor.info();
+    const core::DepthSigmaPolynomial c = depthSigmaPolynomial(info);
+    for (double z : {0.4, 1.0, 2.7, 6.0})
+      EXPECT_NEAR(core::depthSigma(c, z), sim::depthSigma(info.model, z, 292.5, info.stereo_baseline_m), 1e-12) << info.model;
+  }
+  // Stereo: σ = 0.5 px · D² / (f b), nothing else.
+  const core::DepthSigmaPolynomial stereo = depthSigmaPolynomial(ds.sensors[1].info());
+  EXPECT_NEAR(stereo[0], 0, 1e-12);
+  EXPECT_NEAR(stereo[1], 0, 1e-12);
+  EXPECT_NEAR(stereo[2], 0.5 / (292.5 * 0.12), 1e-12);
+  EXPECT_THROW(depthSigmaPolynomial(twoSensors("real").sensors[1].info()), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace semfuse::pipeline

@@ -10,6 +10,7 @@
 #include "io/dataset_reader.h"
 #include "nn/reconstruction_model.h"
 #include "nn/trainer.h"
+#include "pipeline/fusion_weights.h"
 #include "pipeline/model_input.h"
 #include "pipeline/simulate_job.h"
 
@@ -191,6 +192,28 @@ TEST_F(TrainerTest, ResumeEndsWhereAnUninterruptedRunEnds) {
   for (size_t i = 0; i < ra.probabilities.size(); ++i) ASSERT_EQ(ra.probabilities[i], rc.probabilities[i]);
   EXPECT_TRUE(fs::exists(part + ".log.csv"));
   EXPECT_EQ(ReconstructionModel::load(part).training()["seed"], 11);
+}
+
+TEST_F(TrainerTest, AConfidencePriorTakesEachSensorsNoiseModelAndSurvivesResume) {
+  TrainingOptions o = options({"kinect", "noisy-kinect"}, 1);
+  o.fusion = SensorFusion::kLearned;
+  o.features = FeatureSelection::parse("d,g");
+  o.confidence_prior = true;
+  o.iterations = 2;
+  o.crops_per_scene = 1;
+  o.batch = 2;
+  const std::string path = (dir_->path() / "prior.pt").string();
+  Trainer t = train(o);
+  t.run(path);
+  const core::Dataset ds = io::openDataset(scene());
+  const std::vector<core::DepthSigmaPolynomial> expected = {depthSigmaPolynomial(ds.sensor("kinect").info()),
+                                                            depthSigmaPolynomial(ds.sensor("noisy-kinect").info())};
+  EXPECT_EQ(ReconstructionModel::load(path).config().depth_sigma, expected);
+  Trainer resumed = Trainer::resume(path, 2, trainingSceneLoader());
+  EXPECT_TRUE(resumed.options().confidence_prior);
+  EXPECT_EQ(resumed.model().config().depth_sigma, expected);
+  o.fusion = SensorFusion::kStandard;
+  EXPECT_THROW(train(o), std::invalid_argument);  // a prior of confidences a standard model has not
 }
 
 TEST_F(TrainerTest, UnknownSensorOrMissingDataAreClearErrors) {

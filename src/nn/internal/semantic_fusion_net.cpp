@@ -1,5 +1,8 @@
 #include "nn/internal/semantic_fusion_net.h"
 
+#include "core/depth_noise.h"
+#include "core/feature_volume.h"
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -105,7 +108,15 @@ torch::Tensor SemanticFusionNetImpl::confidence(size_t s, const SensorTensors& s
   const torch::Tensor idx = (count > 0).flatten().nonzero().squeeze(1);
   const torch::Tensor x = rawInputs(sensor);
   const torch::Tensor z = (x - feature_mean_.at(s)) / feature_std_.at(s);
-  const torch::Tensor c = confidence_.at(s)->forward(z);
+  torch::Tensor c = confidence_.at(s)->forward(z);
+  if (!config_.depth_sigma.empty()) {
+    // The learned correction of the inverse-variance prior at the mean measured depth.
+    const core::DepthSigmaPolynomial& p = config_.depth_sigma.at(s);
+    const torch::Tensor depth = sensor.features.select(1, core::kMeasuredDepthFeatures.first).flatten().index({idx})
+                                    .clamp_min(1e-3).to(torch::kFloat64);
+    const torch::Tensor sigma = p[0] + depth * (p[1] + depth * p[2]);
+    c = c * (core::kReferenceDepthSigmaM / sigma).square().to(c.scalar_type());
+  }
   return torch::zeros({count.numel()}, c.options()).index_put({idx}, c).view(count.sizes());
 }
 
