@@ -5,7 +5,8 @@
 # an interruption and it goes on where the last checkpoint left off.
 # Usage: scripts/train_models.sh WORKDIR MODEL...
 #   MODEL: kinect.standard | kinect+noisy-kinect.standard | kinect+noisy-kinect.learned |
-#          kinect+stereo-sgbm.standard | kinect+stereo-sgbm.learned
+#          kinect+stereo-sgbm.standard | kinect+stereo-sgbm.learned |
+#          kinect+stereo-sgbm.learned-prior (confidences as a correction of 1/σ², docs/model.md)
 # Checkpoints: WORKDIR/models/MODEL.pt (+ .best.pt, .log.csv, .log.json); copy MODEL.best.pt into
 # models/ to ship it. SEED (default 0) seeds the network and the crops; a seed other than 0 trains
 # MODEL.seedN.pt (the three-seed spread of a pair, docs/results.md).
@@ -41,6 +42,8 @@ for m in "$@"; do
     kinect+noisy-kinect.learned) args=(--sensors kinect,noisy-kinect --features d,g,o,z "${pair[@]}") ;;
     kinect+stereo-sgbm.standard) args=(--sensors kinect,stereo-sgbm "${pair[@]}") ;;
     kinect+stereo-sgbm.learned) args=(--sensors kinect,stereo-sgbm --features d,g,n,o,z "${pair[@]}") ;;
+    kinect+stereo-sgbm.learned-prior)
+      args=(--sensors kinect,stereo-sgbm --features d,g,n,o,z --confidence-prior inverse-variance "${pair[@]}") ;;
     *) echo "train_models.sh: unknown model '$m'" >&2; exit 2 ;;
   esac
   name="$m$([ "$seed" = 0 ] || echo ".seed$seed")"
