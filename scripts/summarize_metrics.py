@@ -94,6 +94,15 @@ def spread(values):
     return statistics.fmean(values), sd, min(values), max(values)
 
 
+def print_across_seeds(heading, means, digits, sign):
+    """One score's per-seed values, then their mean ± sd and range; sign "+" for differences."""
+    m, sd, lo, hi = spread(means)
+    f = f"{sign}.{digits + 1}f"
+    seeds_text = " / ".join(format(v, f) for v in means)
+    print(f"- {heading}: {seeds_text}; across seeds {m:{f}} ± {sd:.{digits + 1}f} "
+          f"(range {lo:{f}} … {hi:{f}})")
+
+
 def print_seed_spread(out, label, members):
     per_seed = [list(load_rooms(out, m).values()) for m in members]
     print(f"\nSeeds of {label} ({', '.join(members)}), each the mean over its rooms:")
@@ -101,10 +110,7 @@ def print_seed_spread(out, label, members):
         means = [statistics.fmean(r[key] for r in rooms) for rooms in per_seed if all(key in r for r in rooms)]
         if len(means) != len(members):
             continue
-        m, sd, lo, hi = spread(means)
-        seeds_text = " / ".join(f"{v:.{digits + 1}f}" for v in means)
-        print(f"- {heading}: {seeds_text}; across seeds {m:.{digits + 1}f} ± {sd:.{digits + 1}f} "
-              f"(range {hi - lo:.{digits + 1}f})")
+        print_across_seeds(heading, means, digits, "")
 
 
 def print_seed_paired(out, first, first_members, second, second_members):
@@ -120,10 +126,7 @@ def print_seed_paired(out, first, first_members, second, second_members):
                 means.append(statistics.fmean(diffs))
         if len(means) != len(pairs):
             continue
-        m, sd, lo, hi = spread(means)
-        seeds_text = " / ".join(f"{v:+.{digits + 1}f}" for v in means)
-        print(f"- {heading}: {seeds_text}; across seeds {m:+.{digits + 1}f} ± {sd:.{digits + 1}f} "
-              f"(range {lo:+.{digits + 1}f} … {hi:+.{digits + 1}f})")
+        print_across_seeds(heading, means, digits, "+")
 
 
 def print_paired(out, first, second):
