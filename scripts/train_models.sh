@@ -6,7 +6,9 @@
 # Usage: scripts/train_models.sh WORKDIR MODEL...
 #   MODEL: kinect.standard | kinect+noisy-kinect.standard | kinect+noisy-kinect.learned |
 #          kinect+stereo-sgbm.standard | kinect+stereo-sgbm.learned |
-#          kinect+stereo-sgbm.learned-prior (confidences as a correction of 1/σ², docs/model.md)
+#          kinect+stereo-sgbm.learned-prior (confidences as a correction of 1/σ², docs/model.md) |
+#          kinect+noisy-kinect.standard-classweighted (L_s weighted by the inverse square root of
+#          each class's frequency, docs/model.md; else the standard pair's command)
 # Checkpoints: WORKDIR/models/MODEL.pt (+ .best.pt, .log.csv, .log.json); copy MODEL.best.pt into
 # models/ to ship it. SEED (default 0) seeds the network and the crops; a seed other than 0 trains
 # MODEL.seedN.pt (the three-seed spread of a pair, docs/results.md).
@@ -42,6 +44,8 @@ for m in "$@"; do
     kinect+noisy-kinect.learned) args=(--sensors kinect,noisy-kinect --features d,g,o,z "${pair[@]}") ;;
     kinect+stereo-sgbm.standard) args=(--sensors kinect,stereo-sgbm "${pair[@]}") ;;
     kinect+stereo-sgbm.learned) args=(--sensors kinect,stereo-sgbm --features d,g,n,o,z "${pair[@]}") ;;
+    kinect+noisy-kinect.standard-classweighted)
+      args=(--sensors kinect,noisy-kinect --class-weighting inverse-sqrt "${pair[@]}") ;;
     kinect+stereo-sgbm.learned-prior)
       args=(--sensors kinect,stereo-sgbm --features d,g,n,o,z --confidence-prior inverse-variance "${pair[@]}") ;;
     *) echo "train_models.sh: unknown model '$m'" >&2; exit 2 ;;
