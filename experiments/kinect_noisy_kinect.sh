@@ -13,7 +13,7 @@ exp_data kinect,noisy-kinect
 
 pair=(--sensors kinect,noisy-kinect --frame-step 10 --target visible --epochs "$finetune_epochs")
 # Named as the campaign's (scripts/train_models.sh), so that the full profile reuses them.
-exp_train kinect.standard --sensors kinect --epochs "$base_epochs"
+exp_base kinect.standard kinect
 exp_train kinect+noisy-kinect.standard "${pair[@]}" --init-from "$(exp_model kinect.standard)"
 exp_train kinect+noisy-kinect.learned "${pair[@]}" --features d,g,o,z --init-from "$(exp_model kinect.standard)"
 

@@ -15,7 +15,7 @@ exp_data kinect,stereo-sgbm@15
 
 pair=(--sensors kinect,stereo-sgbm --frame-step 10 --target visible --epochs "$finetune_epochs")
 # Named as the campaign's, so that the full profile reuses them.
-exp_train kinect.standard --sensors kinect --epochs "$base_epochs"
+exp_base kinect.standard kinect
 exp_train kinect+stereo-sgbm.standard "${pair[@]}" --init-from "$(exp_model kinect.standard)"
 exp_train kinect+stereo-sgbm.learned "${pair[@]}" --features d,g,n,o,z --init-from "$(exp_model kinect.standard)"
 

@@ -50,6 +50,21 @@ exp_train() {  # NAME TRAIN ARGS...: $work/models/NAME.pt, trained or resumed (s
   fi
 }
 
+exp_base() {  # NAME SENSOR: a single-sensor network (standard fusion, the experiment's full
+  # ground truth). The Kinect's is the shipped models/kinect.standard.pt, which the campaign
+  # trained from scratch on the same rooms (seed 1000; a WORKDIR that already holds NAME keeps
+  # it); every other sensor's starts from it and is fine-tuned $finetune_epochs epochs on that
+  # sensor's data: a network from scratch costs 200 epochs (2–3 h here), and the data term it
+  # reads is the same kind of volume whatever the sensor.
+  local name="$1" sensor="$2"
+  local shipped="$here/models/kinect.standard.pt"
+  if [ "$sensor" = kinect ]; then
+    [ -f "$work/models/$name.pt" ] || [ -f "$work/models/$name.best.pt" ] || cp "$shipped" "$work/models/$name.best.pt"
+  else
+    exp_train "$name" --sensors "$sensor" --epochs "$finetune_epochs" --init-from "$shipped"
+  fi
+}
+
 exp_model() {  # NAME: the checkpoint to evaluate (the best validation's when there is one)
   if [ -f "$work/models/$1.best.pt" ]; then echo "$work/models/$1.best.pt"; else echo "$work/models/$1.pt"; fi
 }

@@ -13,7 +13,7 @@ exp_init stereo_expert "${1:?usage: stereo_expert.sh quick|full [WORKDIR]}" "${2
 exp_data stereo-sgbm,stereo-bm,stereo-net,mono@15
 
 for m in stereo-sgbm stereo-bm stereo-net mono; do
-  exp_train "$m.standard" --sensors "$m" --epochs "$base_epochs"
+  exp_base "$m.standard" "$m"
 done
 three=(--sensors stereo-sgbm,stereo-bm,stereo-net)
 tuned=(--epochs "$finetune_epochs" --init-from "$(exp_model stereo-sgbm.standard)")

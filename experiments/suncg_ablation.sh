@@ -12,10 +12,11 @@ source "$(dirname "$0")/lib.sh"
 exp_init suncg_ablation "${1:?usage: suncg_ablation.sh quick|full [WORKDIR]}" "${2:-}"
 exp_data perfect,kinect,stereo-sgbm@15
 
-# Single-sensor networks from scratch; the pairs start from the Kinect network.
-exp_train stereo-sgbm.standard --sensors stereo-sgbm --epochs "$base_epochs"
-exp_train kinect.standard --sensors kinect --epochs "$base_epochs"
-exp_train perfect.standard --sensors perfect --epochs "$base_epochs"
+# Single-sensor networks (exp_base: the shipped Kinect network, the others fine-tuned from it);
+# the pairs start from the Kinect network.
+exp_base stereo-sgbm.standard stereo-sgbm
+exp_base kinect.standard kinect
+exp_base perfect.standard perfect
 pair=(--sensors kinect,stereo-sgbm --epochs "$finetune_epochs" --init-from "$(exp_model kinect.standard)")
 exp_train half.standard "${pair[@]}" --split-views
 exp_train half.learned-d "${pair[@]}" --split-views --features d

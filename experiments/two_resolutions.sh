@@ -14,8 +14,8 @@ exp_init two_resolutions "${1:?usage: two_resolutions.sh quick|full [WORKDIR]}" 
 size=()
 exp_data tof:64x48@5,stereo-sgbm:320x240@15
 
-exp_train tof.standard --sensors tof --epochs "$base_epochs"
-exp_train stereo-sgbm.standard --sensors stereo-sgbm --epochs "$base_epochs"
+exp_base tof.standard tof
+exp_base stereo-sgbm.standard stereo-sgbm
 pair=(--sensors tof,stereo-sgbm --epochs "$finetune_epochs" --init-from "$(exp_model stereo-sgbm.standard)")
 exp_train pair.standard "${pair[@]}"
 exp_train pair.learned-dg "${pair[@]}" --features d,g
