@@ -1,7 +1,7 @@
 """One markdown table of the metrics of several models over the same rooms.
 
 Usage: python3 scripts/summarize_metrics.py OUTDIR NAME... [--paper NAME=VALUES ...] [--paper-heading TEXT]
-                                           [--paired A,B ...] [--seeds LABEL=NAME,NAME,... ...]
+                                           [--paired A,B ...] [--seeds LABEL=NAME,NAME,... ...] [--per-class]
 Reads OUTDIR/NAME/scene_*/metrics.json (semfuse eval) and prints, per model, the mean, the
 standard deviation over rooms and the per-room range of each score: the paper's protocol
 (visible ground truth) first, then the full ground truth. --paper adds the paper's figures for a
@@ -15,6 +15,9 @@ table, the mean of each score over the rooms for every seed, and the mean, stand
 and range of those means across the seeds (the training-seed spread). A --paired of two such
 labels pairs seed with seed (N1 of A with N1 of B, …): each seed's room-mean of the paired
 differences, and their mean, standard deviation and range across the seeds.
+--per-class adds a table of each class's IoU against the full ground truth per model: the mean
+over the rooms whose ground truth has the class, and the class's share of the occupied
+ground-truth voxels (what loss weighting by class frequency acts on).
 """
 import json
 import pathlib
@@ -37,7 +40,7 @@ def main(argv):
     if len(argv) < 3:
         sys.exit(__doc__)
     out = pathlib.Path(argv[1])
-    names, paper, heading, paired, seeds = [], {}, "TP / dist / SA / FA", [], {}
+    names, paper, heading, paired, seeds, per_class = [], {}, "TP / dist / SA / FA", [], {}, False
     args = iter(argv[2:])
     for a in args:
         if a == "--paper":
@@ -55,6 +58,8 @@ def main(argv):
             if not sep or not members:
                 sys.exit("summarize_metrics.py: --seeds takes LABEL=NAME,NAME,...")
             seeds[label] = members.split(",")
+        elif a == "--per-class":
+            per_class = True
         else:
             names.append(a)
     extra = f" paper ({heading}) |" if paper else ""
@@ -72,6 +77,8 @@ def main(argv):
             spread = statistics.stdev(values) if len(values) > 1 else 0.0
             cells.append(f"{mean:.{digits}f} ± {spread:.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f})")
         print(f"| {name} | {len(rooms)} | " + " | ".join(cells) + " |" + (f" {paper.get(name, '–')} |" if paper else ""))
+    if per_class:
+        print_per_class(out, names)
     for label, members in seeds.items():
         print_seed_spread(out, label, members)
     for first, second in paired:
@@ -127,6 +134,26 @@ def print_seed_paired(out, first, first_members, second, second_members):
         if len(means) != len(pairs):
             continue
         print_across_seeds(heading, means, digits, "+")
+
+
+def print_per_class(out, names):
+    models = {name: list(load_rooms(out, name).values()) for name in names}
+    classes = [c["class"] for c in next(iter(models.values()))[0]["classes"]]
+    voxels = {c: 0 for c in classes}
+    for room in next(iter(models.values())):
+        for c in room["classes"]:
+            voxels[c["class"]] += c["gt_voxels"]
+    total = max(sum(voxels.values()), 1)
+    print("\nIoU per class (full ground truth; mean over the rooms that have the class):\n")
+    print("| class | share of occupied | rooms | " + " | ".join(names) + " |")
+    print("| --- | --- | --- |" + " --- |" * len(names))
+    for cls in classes:
+        cells, rooms_with = [], 0
+        for name in names:
+            ious = [c["iou"] for room in models[name] for c in room["classes"] if c["class"] == cls and c["gt_voxels"] > 0]
+            rooms_with = len(ious)
+            cells.append(f"{statistics.fmean(ious):.3f}" if ious else "–")
+        print(f"| {cls} | {voxels[cls] / total:.3f} | {rooms_with} | " + " | ".join(cells) + " |")
 
 
 def print_paired(out, first, second):

@@ -74,6 +74,9 @@ add_test(NAME experiment_seven_scenes_noisy_quick
 set_tests_properties(experiment_seven_scenes_noisy_quick PROPERTIES SKIP_RETURN_CODE 77
                      ENVIRONMENT "ROOMS=1;SEVEN_SCENES=${SEMFUSE_TEST_DATA_DIR}/7scenes-50")
 
+# The reporting script behind every results table (scripts/summarize_metrics.py), on known values.
+add_test(NAME summarize_metrics COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/summarize_metrics_test.py)
+
 # The Python module's pytest suite (python/tests), against the build tree's module and CLI.
 if(TARGET _semfuse)
   add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
