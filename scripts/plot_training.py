@@ -27,16 +27,18 @@ def main(argv):
         sys.exit(__doc__)
     out, logs = argv[1], argv[2:]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
-    for path in logs:
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, path in enumerate(logs):
         name = os.path.basename(path).replace(".log.csv", "")
         log = read_log(path)
+        colour = colours[i % len(colours)]  # one colour per model in every panel
         for ax, key, style in ((axes[0], "loss", "-"), (axes[1], "val_sa", "o-"), (axes[2], "lr", "-")):
             if log[key]:
                 xs, ys = zip(*log[key])
-                ax.plot(xs, ys, style, label=name, markersize=3)
+                ax.plot(xs, ys, style, color=colour, label=name, markersize=3)
         if log["val_fa"]:
             xs, ys = zip(*log["val_fa"])
-            axes[1].plot(xs, ys, "s--", label=name + " FA", markersize=3, alpha=0.6)
+            axes[1].plot(xs, ys, "s--", color=colour, label=name + " FA", markersize=3, alpha=0.6)
     for ax, title in zip(axes, ("training loss L_s + λ_f L_f (epoch mean)", "validation SA (and FA)", "learning rate")):
         ax.set_title(title)
         ax.set_xlabel("epoch")
