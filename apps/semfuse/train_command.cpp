@@ -101,9 +101,9 @@ uses standard fusion (uniform mean of the sensors' data terms, Cherabier et al.)
 statistics, n = stereo NCC, count = log(1 + n_s)). One epoch = --crops-per-scene random crops
 from every training scene (rotated by k*90 deg about z, flipped in x/y). Checkpoints (MODEL,
 written atomically) hold everything inference needs plus the optimiser state; the log goes to
-MODEL.log.csv and MODEL.log.json; each validation that beats the best so far writes NAME.best.pt
-beside NAME.pt (with --ema, the averaged weights). --resume continues a stopped run and ends
-where an uninterrupted run would. See docs/model.md.
+MODEL.log.csv and MODEL.log.json; each validation whose (SA + FA) / 2 beats the best so far
+writes NAME.best.pt beside NAME.pt (with --ema, the averaged weights). --resume continues a
+stopped run and ends where an uninterrupted run would. See docs/model.md.
 
 Examples:
   semfuse simulate --scenes 12 --sensors kinect,stereo-sgbm --out sim

@@ -222,7 +222,7 @@ struct Trainer::Impl {
   int epochs_done = 0;
   torch::Tensor class_weights;      // [K] (ClassWeighting::kInverseSqrtFrequency), else undefined
   std::vector<torch::Tensor> ema;   // averaged weights, one per parameter (ema_decay > 0)
-  std::optional<double> best_val_sa;
+  std::optional<double> best_score;  // checkpointScore of the best validation so far
   int best_epoch = 0;
 
   internal::SemanticFusionNetImpl& net() { return *model->impl().net; }
@@ -525,7 +525,11 @@ struct Trainer::Impl {
     nlohmann::json record = {{"options", toJson(options)}, {"epochs_done", epochs_done},
                               {"seed", options.seed},      {"train_scenes", train.size()},
                               {"val_scenes", num_val},     {"log", entries}};
-    if (best_val_sa) record["best"] = {{"val_sa", *best_val_sa}, {"epoch", best_epoch}};
+    if (best_score) {
+      record["best"] = {{"score", *best_score}, {"epoch", best_epoch}};
+      for (const auto& r : log)
+        if (r.epoch == best_epoch && r.val_sa) record["best"]["val_sa"] = *r.val_sa, record["best"]["val_fa"] = *r.val_fa;
+    }
     return record;
   }
 
@@ -543,6 +547,8 @@ struct Trainer::Impl {
     core::writeTextFile(checkpoint + ".log.json", trainingRecord().dump(2) + "\n");
   }
 };
+
+double checkpointScore(const ValidationScores& scores) { return 0.5 * (scores[0] + scores[1]); }
 
 std::string bestCheckpointPath(const std::string& checkpoint) {
   const std::string ext = ".pt";
@@ -584,8 +590,13 @@ Trainer Trainer::resume(const std::string& checkpoint, int epochs, const Trainin
       impl->log.push_back(r);
     }
     if (rec.contains("best")) {
-      impl->best_val_sa = rec["best"].at("val_sa").get<double>();
+      // From the logged validation of the best epoch, not a stored score: a run begun when SA
+      // alone picked the best checkpoint keeps that checkpoint, and later validations have to
+      // beat its (SA + FA) / 2.
       impl->best_epoch = rec["best"].at("epoch").get<int>();
+      for (const auto& r : impl->log)
+        if (r.epoch == impl->best_epoch && r.val_sa) impl->best_score = checkpointScore({*r.val_sa, *r.val_fa, *r.val_tp});
+      if (!impl->best_score) throw std::runtime_error("no validation logged for the best epoch " + std::to_string(impl->best_epoch));
     }
   } catch (const std::exception& e) {
     throw core::ModelError(checkpoint + ": corrupt training record (" + e.what() + ")");
@@ -618,8 +629,8 @@ void Trainer::run(const std::string& checkpoint_path, const ProgressFn& progress
       }
       const ValidationScores v = m.withEmaWeights([&] { return m.validator(*m.model); });
       rec.val_sa = v[0], rec.val_fa = v[1], rec.val_tp = v[2];
-      if (!m.best_val_sa || v[0] > *m.best_val_sa) {
-        m.best_val_sa = v[0];
+      if (!m.best_score || checkpointScore(v) > *m.best_score) {
+        m.best_score = checkpointScore(v);
         m.best_epoch = rec.epoch;
         m.log.push_back(rec);  // the best model's record ends with its own epoch
         m.withEmaWeights([&] {

@@ -86,7 +86,7 @@ struct TrainingOptions {
   bool geometry_only = false;
   uint64_t seed = 0;
   int validate_every = 10;     ///< epochs; 0: never. Each validation that beats the best so far
-                               ///< (SA) also writes bestCheckpointPath(checkpoint).
+                               ///< (checkpointScore) also writes bestCheckpointPath(checkpoint).
   int checkpoint_every = 10;   ///< epochs; the last epoch always writes one
   /// A standard model whose reconstruction network initialises this one (learned confidences
   /// on top of a pretrained network, paper §4).
@@ -131,6 +131,11 @@ std::string bestCheckpointPath(const std::string& checkpoint);
 
 /// Scores of a model on the validation scenes: SA, FA and completion TP rate, pooled over them.
 using ValidationScores = std::array<double, 3>;
+
+/// What picks the best checkpoint: (SA + FA) / 2. SA alone rewards a network that calls every
+/// voxel occupied (a K = 2 network does so early in training: SA 0.94 at FA 0.63 against the
+/// full ground truth); the mean with FA is the accuracy balanced over occupied and free voxels.
+double checkpointScore(const ValidationScores& scores);
 
 /// A training scene, read box by box so that a run over many scenes holds only its crops: the
 /// grid, label set and ground truth (one byte per voxel) in memory, the sensors' volumes behind

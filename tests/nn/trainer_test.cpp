@@ -183,6 +183,31 @@ TEST(Trainer, AccumulationWarmupCosineEmaAndTheBestCheckpointResumeExactly) {
             ReconstructionModel::load(bestCheckpointPath(part)).reconstruct(scene).probabilities);
 }
 
+TEST(Trainer, TheBestCheckpointIsTheBestBalanceOfSaAndFaNotTheBestSa) {
+  // The first validation calls everything occupied (the highest SA, FA 0.5); the third is the
+  // best balance: (0.75 + 0.96) / 2 = 0.855 against 0.70 and 0.835.
+  TrainingSceneLoader load = [](const TrainingOptions&) {
+    TrainingScenes s;
+    s.train = {TrainingScene::inMemory(slabScene(1), "a"), TrainingScene::inMemory(slabScene(2), "b")};
+    s.num_val = 1;
+    s.validate = [n = std::make_shared<int>(0)](const ReconstructionModel&) {
+      const ValidationScores scores[] = {{0.9, 0.5, 0.9}, {0.7, 0.97, 0.6}, {0.75, 0.96, 0.7}};
+      return scores[(*n)++];
+    };
+    return s;
+  };
+  test::TempDir dir;
+  const std::string path = (dir.path() / "m.pt").string();
+  Trainer t(smallRun(3), load);
+  t.run(path);
+  const nlohmann::json best = ReconstructionModel::load(bestCheckpointPath(path)).training()["best"];
+  EXPECT_EQ(best["epoch"], 3);
+  EXPECT_DOUBLE_EQ(best["score"].get<double>(), 0.855);
+  EXPECT_DOUBLE_EQ(best["val_sa"].get<double>(), 0.75);
+  EXPECT_DOUBLE_EQ(best["val_fa"].get<double>(), 0.96);
+  EXPECT_DOUBLE_EQ(checkpointScore({0.9, 0.5, 0.9}), 0.7);
+}
+
 TEST(Trainer, RejectsScenesOfOtherClassesOrWithoutGroundTruthNamingThem) {
   auto loader = [](core::SceneVolumes second) -> TrainingSceneLoader {
     return [second](const TrainingOptions&) {
