@@ -38,9 +38,10 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   const core::Stopwatch clock;
   nn::setComputeThreads(a.threads);
   core::StagingDirectory staging(a.out, a.force);  // refuse early if --out exists
-  const std::string model_path = a.model.empty() ? pipeline::defaultModelPath(SEMFUSE_MODELS_DIR, a.sensors) : a.model;
-  nn::ReconstructionModel model = nn::ReconstructionModel::load(model_path);
   const core::Dataset dataset = openDatasetArg(a.dataset, a.format);
+  const std::string model_path =
+      a.model.empty() ? pipeline::defaultModelPath(SEMFUSE_MODELS_DIR, a.sensors, dataset.labels) : a.model;
+  nn::ReconstructionModel model = nn::ReconstructionModel::load(model_path);
   pipeline::ReconstructRequest request;
   request.sensors = a.sensors;
   request.voxel_size_m = a.voxel_size_m;
@@ -76,11 +77,13 @@ The whole scene is processed at once when it fits half the available memory, els
 (--tile) with --margin voxels of overlap, each cut from the fused blocks when it runs; tiles that
 no sensor observed share one computed response (docs/model.md). Without --model a shipped model is used
 (models/README.md): the one trained for --sensors (models/<s1>+<s2>.learned.pt, else
-.standard.pt), else the single-sensor default (models/kinect.standard.pt).
+.standard.pt), else the single-sensor default (models/kinect.standard.pt); for depth without
+semantics (7-Scenes, TUM: K = 2) models/<s1>+<s2>.geometry.pt, else models/kinect.geometry.pt.
 
 Examples:
   semfuse reconstruct --out out/room                          # built-in room, default model
   semfuse reconstruct --dataset sim/scene_0012 --model kinect.pt --out out/s12
+  semfuse reconstruct --dataset ../shared/data/7scenes-50 --out out/7scenes   # geometry model
   semfuse reconstruct --dataset sim/scene_0012 --model ks.pt --out out/s12-learned
   semfuse reconstruct --dataset test/scene_0003 --sensors kinect,noisy-kinect --frame-step 10 --out out/t3
   semfuse reconstruct --dataset test/scene_0003 --model models/kinect+stereo-sgbm.standard.pt \

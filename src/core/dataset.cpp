@@ -16,7 +16,7 @@ const SensorStream& Dataset::sensor(const std::string& name) const {
 
 Dataset geometryOnly(Dataset ds) {
   const int free_label = ds.labels.freeLabel();
-  ds.labels.classes = {"occupied"};
+  ds.labels = LabelSet::geometry();
   if (ds.ground_truth)
     for (uint8_t& l : ds.ground_truth->labels)
       if (l != kUnknownLabel) l = l == free_label ? 1 : 0;

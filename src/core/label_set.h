@@ -12,6 +12,10 @@ namespace semfuse::core {
 struct LabelSet {
   std::vector<std::string> classes;  ///< free space excluded
 
+  /// The label set of depth without semantics: {"occupied"}, K = 2.
+  static LabelSet geometry() { return {{"occupied"}}; }
+  bool isGeometry() const { return *this == geometry(); }
+
   int numLabels() const { return static_cast<int>(classes.size()) + 1; }
   int freeLabel() const { return static_cast<int>(classes.size()); }
   /// The class name of `label`, "free" for the free label.

@@ -54,19 +54,25 @@ nlohmann::json writeConfidences(const std::string& dir, const nn::Reconstruction
 
 }  // namespace
 
-std::string defaultModelPath(const std::string& models_dir, const std::vector<std::string>& sensors) {
+std::string defaultModelPath(const std::string& models_dir, const std::vector<std::string>& sensors,
+                             const core::LabelSet& dataset_labels) {
+  const bool geometry = dataset_labels.isGeometry();
   std::vector<std::string> candidates;
   if (!sensors.empty()) {
     std::string set;
     for (const auto& s : sensors) set += (set.empty() ? "" : "+") + s;
-    candidates = {set + ".learned.pt", set + ".standard.pt"};
+    candidates = geometry ? std::vector<std::string>{set + ".geometry.pt"}
+                          : std::vector<std::string>{set + ".learned.pt", set + ".standard.pt"};
   }
-  candidates.push_back("kinect.standard.pt");
+  candidates.push_back(geometry ? "kinect.geometry.pt" : "kinect.standard.pt");
   for (const auto& name : candidates) {
     const std::string path = models_dir + "/" + name;
     if (std::filesystem::exists(path)) return path;
   }
-  throw core::ModelError(models_dir + ": no shipped model (looked for " + candidates.front() + " … kinect.standard.pt); give --model");
+  std::string looked;
+  for (const auto& name : candidates) looked += (looked.empty() ? "" : ", ") + name;
+  throw core::ModelError(models_dir + ": no shipped model for " + (geometry ? "depth without semantics" : "these sensors") +
+                         " (looked for " + looked + "); give --model");
 }
 
 SensorChoice chooseSensors(const nn::ModelConfig& model, const core::Dataset& dataset,

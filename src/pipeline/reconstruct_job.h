@@ -40,7 +40,10 @@ ConfidenceStats confidenceStats(const std::vector<float>& confidence, const std:
 /// "….standard.pt" for the sensors in the order given (when any are given), then the
 /// single-sensor default "kinect.standard.pt". Throws core::ModelError
 /// naming the directory when none of them exists.
-std::string defaultModelPath(const std::string& models_dir, const std::vector<std::string>& sensors);
+/// For a dataset without semantics (core::LabelSet::geometry(): 7-Scenes, TUM) the candidates are
+/// "<s1>+<s2>….geometry.pt", then "kinect.geometry.pt".
+std::string defaultModelPath(const std::string& models_dir, const std::vector<std::string>& sensors,
+                             const core::LabelSet& dataset_labels);
 
 struct ReconstructRequest {
   std::vector<std::string> sensors;  ///< see chooseSensors

@@ -49,16 +49,40 @@ TEST(ChooseSensors, RequestedThenTheModelsThenAStandardModelAveragesAll) {
 TEST(DefaultModelPath, TheModelOfTheSensorSetThenTheSingleSensorDefault) {
   test::TempDir dir;
   const std::string d = dir.path().string();
-  EXPECT_THROW(defaultModelPath(d, {}), core::ModelError);
+  const core::LabelSet semantic{{"floor", "wall"}};
+  EXPECT_THROW(defaultModelPath(d, {}, semantic), core::ModelError);
   std::ofstream(dir / "kinect.standard.pt") << "x";
-  EXPECT_EQ(defaultModelPath(d, {}), d + "/kinect.standard.pt");
-  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect.standard.pt");
+  EXPECT_EQ(defaultModelPath(d, {}, semantic), d + "/kinect.standard.pt");
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}, semantic), d + "/kinect.standard.pt");
   std::ofstream(dir / "kinect+noisy-kinect.standard.pt") << "x";
-  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect+noisy-kinect.standard.pt");
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}, semantic), d + "/kinect+noisy-kinect.standard.pt");
   std::ofstream(dir / "kinect+noisy-kinect.learned.pt") << "x";
-  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}), d + "/kinect+noisy-kinect.learned.pt");
-  EXPECT_EQ(defaultModelPath(d, {"noisy-kinect", "kinect"}), d + "/kinect.standard.pt");  // as named
-  EXPECT_EQ(defaultModelPath(d, {}), d + "/kinect.standard.pt");
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}, semantic), d + "/kinect+noisy-kinect.learned.pt");
+  EXPECT_EQ(defaultModelPath(d, {"noisy-kinect", "kinect"}, semantic), d + "/kinect.standard.pt");  // as named
+  EXPECT_EQ(defaultModelPath(d, {}, semantic), d + "/kinect.standard.pt");
+}
+
+TEST(DefaultModelPath, DepthWithoutSemanticsGetsAGeometryModelOrAnErrorSayingSo) {
+  test::TempDir dir;
+  const std::string d = dir.path().string();
+  const core::LabelSet geometry = core::LabelSet::geometry();
+  EXPECT_TRUE(geometry.isGeometry());
+  EXPECT_EQ(geometry.numLabels(), 2);
+  EXPECT_FALSE((core::LabelSet{{"wall"}}).isGeometry());
+  std::ofstream(dir / "kinect.standard.pt") << "x";  // a semantic model never serves K = 2 data
+  try {
+    defaultModelPath(d, {"kinect"}, geometry);
+    ADD_FAILURE() << "no geometry model, no error";
+  } catch (const core::ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("without semantics"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("kinect.geometry.pt"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "kinect.geometry.pt") << "x";
+  EXPECT_EQ(defaultModelPath(d, {}, geometry), d + "/kinect.geometry.pt");
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}, geometry), d + "/kinect.geometry.pt");
+  std::ofstream(dir / "kinect+noisy-kinect.geometry.pt") << "x";
+  std::ofstream(dir / "kinect+noisy-kinect.learned.pt") << "x";
+  EXPECT_EQ(defaultModelPath(d, {"kinect", "noisy-kinect"}, geometry), d + "/kinect+noisy-kinect.geometry.pt");
 }
 
 TEST(ConfidenceStats, OverObservedVoxelsOnly) {

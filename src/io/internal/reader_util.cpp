@@ -48,7 +48,7 @@ core::Dataset makeRealDataset(const std::string& name, const std::string& root,
   core::Dataset d;
   d.name = name;
   d.root = root;
-  d.labels.classes = {"occupied"};
+  d.labels = core::LabelSet::geometry();
   d.sensors.push_back(std::move(sensor));
   return d;
 }
