@@ -10,10 +10,33 @@
 #include <exception>
 #include <string>
 
+namespace semfuse::cli {
+namespace {
+std::string invocation_text;
+}
+
+const std::string& invocation() { return invocation_text; }
+
+void setInvocation(int argc, char** argv) {
+  invocation_text = "semfuse";
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg.empty() || arg.find_first_of(" \t'\"\\$") != std::string::npos) {
+      std::string quoted = "'";
+      for (char c : arg) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      arg = quoted + "'";
+    }
+    invocation_text += " " + arg;
+  }
+}
+
+}  // namespace semfuse::cli
+
 int main(int argc, char** argv) {
   // `fuse` decodes frames on threads beside its OpenMP loops (core/memory.h says why it matters).
   semfuse::core::applyStartupEnvironment(argv, /*passive_openmp_waits=*/argc > 1 && std::string(argv[1]) == "fuse");
   semfuse::core::keepFreedMemory();
+  semfuse::cli::setInvocation(argc, argv);
 
   CLI::App app{"semfuse " SEMFUSE_VERSION
                " — learned semantic multi-sensor depth map fusion.\n"

@@ -112,10 +112,7 @@ Examples:
   cmd->add_option("--threads,-j", args->threads, "Compute threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--force", args->force, "Replace --out if it exists");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress output");
-  cmd->callback([args] {
-    runReconstruct(*args, "semfuse reconstruct --dataset " + args->dataset + " --model " + args->model +
-                              " --out " + args->out);
-  });
+  cmd->callback([args] { runReconstruct(*args, invocation()); });
 }
 
 }  // namespace semfuse::cli

@@ -121,5 +121,32 @@ TEST_F(ReconstructCli, ModelOfOtherClassesIsRejected) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST_F(ReconstructCli, RealDepthWithoutSemanticsGetsTheShippedGeometryModel) {
+  SEMFUSE_REQUIRE_DATA("7scenes-50");
+  const std::string frames = test::sharedData("7scenes-50").string();
+  const fs::path out = dir_->path() / "7scenes", input = dir_->path() / "7scenes-input";
+  const std::string args = "reconstruct --dataset " + frames + " -q --out " + out.string();
+  const auto r = cli(args);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json s = readJson(out / "summary.json");
+  EXPECT_EQ(fs::path(s["model"]["path"].get<std::string>()).filename(), "kinect.geometry.pt");
+  EXPECT_EQ(s["classes"], nlohmann::json::array({"occupied"}));
+  EXPECT_EQ(s["command"], "semfuse " + args);  // the command as given, to run it again
+  // Against the fused input of the same frames on the same grid: what the frames saw occupied
+  // stays occupied and what they saw free stays free (the shipped model keeps 98 % / 99.7 %).
+  ASSERT_EQ(cli("fuse --dataset " + frames + " --voxel-size 0.05 -q --out " + input.string()).exit_code, 0);
+  const auto net = io::readNpz((out / "volumes.npz").string()).at("labels").as<uint8_t>();
+  const auto fused = io::readNpz((input / "volumes.npz").string()).at("labels").as<uint8_t>();
+  ASSERT_EQ(net.size(), fused.size());
+  int64_t occupied = 0, kept_occupied = 0, free = 0, kept_free = 0;
+  for (size_t i = 0; i < net.size(); ++i) {
+    if (fused[i] == 0) ++occupied, kept_occupied += net[i] == 0;
+    if (fused[i] == 1) ++free, kept_free += net[i] == 1;
+  }
+  ASSERT_GT(occupied, 1000);
+  EXPECT_GT(double(kept_occupied) / occupied, 0.95);
+  EXPECT_GT(double(kept_free) / free, 0.98);
+}
+
 }  // namespace
 }  // namespace semfuse
