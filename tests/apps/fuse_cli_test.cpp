@@ -50,7 +50,9 @@ TEST(FuseCli, BuiltinRoomRecoversObservedLabelsAndWritesWatertightClassMeshes) {
   EXPECT_TRUE(summary.contains("seed"));
   for (const auto& m : summary["meshes"]) {
     EXPECT_GT(m["triangles"].get<int>(), 0) << m["file"];
-    if (m["label"] != "tsdf") EXPECT_TRUE(m["watertight"].get<bool>()) << m["file"];
+    if (m["label"] != "tsdf") {
+      EXPECT_TRUE(m["watertight"].get<bool>()) << m["file"];
+    }
   }
 
   const auto npz = io::readNpz((tmp / "out" / "volumes.npz").string());

@@ -167,7 +167,9 @@ TEST(SimulateCli, NoisyKinectRecordsItsOutliers) {
     ASSERT_FALSE(f.outlier_mask.empty());
     for (size_t p = 0; p < f.depth_m.size(); ++p) {
       const bool out = f.outlier_mask.data()[p] != 0;
-      if (out) EXPECT_GT(f.depth_m.data()[p], 0.f);  // outliers are valid-looking depth
+      if (out) {
+        EXPECT_GT(f.depth_m.data()[p], 0.f);  // outliers are valid-looking depth
+      }
       valid += f.depth_m.data()[p] > 0;
       outliers += out;
     }
