@@ -3,7 +3,12 @@
 
 #include "core/dataset.h"
 
+#include <Eigen/Core>
+
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace semfuse::cli {
 
@@ -11,5 +16,13 @@ namespace semfuse::cli {
 /// opened with io::openDataset in the given format ("auto", "native", "7scenes", "tum",
 /// "scannet").
 core::Dataset openDatasetArg(const std::string& dataset, const std::string& format);
+
+/// The --bounds argument (xmin,ymin,zmin,xmax,ymax,zmax in world metres) as min / max corners;
+/// none when it was not given. Throws std::invalid_argument unless it is 6 finite numbers with
+/// each min below its max.
+std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boundsArg(const std::vector<double>& bounds);
+
+/// The help text of --bounds, shared by the verbs that take it.
+extern const char* const kBoundsHelp;
 
 }  // namespace semfuse::cli

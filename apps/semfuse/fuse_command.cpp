@@ -37,8 +37,7 @@ struct FuseArgs {
 void runFuse(const FuseArgs& a, const std::string& command_line) {
   const core::Stopwatch clock;
   if (a.threads > 0) omp_set_num_threads(a.threads);
-  if (a.bounds.size() != 0 && a.bounds.size() != 6)
-    throw std::invalid_argument("--bounds takes 6 numbers: xmin,ymin,zmin,xmax,ymax,zmax");
+  const auto bounds = boundsArg(a.bounds);
   // Refuse early, before any work, if the output exists and --force is not given.
   core::StagingDirectory staging(a.out, a.force);
 
@@ -54,9 +53,7 @@ void runFuse(const FuseArgs& a, const std::string& command_line) {
     if (a.sensors.size() < 2) throw std::invalid_argument("--split-views needs two or more --sensors");
     opt.split_views = a.sensors;
   }
-  if (!a.bounds.empty())
-    opt.bounds_m = std::make_pair(Eigen::Vector3d(a.bounds[0], a.bounds[1], a.bounds[2]),
-                                  Eigen::Vector3d(a.bounds[3], a.bounds[4], a.bounds[5]));
+  opt.bounds_m = bounds;
   if (!a.quiet)
     std::fprintf(stderr, "semfuse fuse: %s (%zu sensor(s), K = %d)\n", dataset.root.c_str(),
                  dataset.sensors.size(), dataset.labels.numLabels());
@@ -105,10 +102,7 @@ Examples:
   cmd->add_option("--format", args->format, "Dataset layout")
       ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet", "nyu"}))
       ->capture_default_str();
-  cmd->add_option("--bounds", args->bounds,
-                  "Scene box xmin,ymin,zmin,xmax,ymax,zmax in world metres (default: the "
-                  "dataset's, else unbounded: the box of everything the frames observe)")
-      ->delimiter(',');
+  cmd->add_option("--bounds", args->bounds, kBoundsHelp)->delimiter(',');
   cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
   cmd->add_flag("--split-views", args->split_views,

@@ -25,6 +25,7 @@ struct ReconstructArgs {
   std::vector<std::string> sensors;
   double voxel_size_m = 0;
   int frame_step = 1;
+  std::vector<double> bounds;
   int tile = 0;
   int margin = nn::kDefaultTileMargin;
   std::string weighting = "model";
@@ -37,6 +38,7 @@ struct ReconstructArgs {
 void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   const core::Stopwatch clock;
   nn::setComputeThreads(a.threads);
+  const auto bounds = boundsArg(a.bounds);  // a bad box fails before anything is written
   core::StagingDirectory staging(a.out, a.force);  // refuse early if --out exists
   const core::Dataset dataset = openDatasetArg(a.dataset, a.format);
   const std::string model_path =
@@ -50,6 +52,7 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   request.margin_voxels = a.margin;
   request.weighting = pipeline::parseFusionWeighting(a.weighting);
   request.split_views = a.split_views;
+  request.bounds_m = bounds;
   TerminalProgress progress(!a.quiet);
   const pipeline::ReconstructReport r = pipeline::reconstructToDirectory(
       model, model_path, dataset, request, {command_line, a.format}, staging.path().string(),
@@ -84,6 +87,7 @@ Examples:
   semfuse reconstruct --out out/room                          # built-in room, default model
   semfuse reconstruct --dataset sim/scene_0012 --model kinect.pt --out out/s12
   semfuse reconstruct --dataset ../shared/data/7scenes-50 --out out/7scenes   # geometry model
+  semfuse reconstruct --dataset tum/rgbd_dataset_freiburg1_desk --bounds -2,-2,-1,2,2,2 --out out/tum
   semfuse reconstruct --dataset sim/scene_0012 --model ks.pt --out out/s12-learned
   semfuse reconstruct --dataset test/scene_0003 --sensors kinect,noisy-kinect --frame-step 10 --out out/t3
   semfuse reconstruct --dataset test/scene_0003 --model models/kinect+stereo-sgbm.standard.pt \
@@ -96,6 +100,7 @@ Examples:
   cmd->add_option("--voxel-size", args->voxel_size_m, "Voxel size (default: the model's)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--frame-step", args->frame_step, "Fuse every k-th frame of each sensor (the paper's protocol: 10)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--bounds", args->bounds, kBoundsHelp)->delimiter(',');
   cmd->add_option("--format", args->format, "Dataset layout")
       ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet", "nyu"}))->capture_default_str();
   cmd->add_option("--tile", args->tile, "Tile size in x/y (voxels; 0: automatic from memory)")->check(CLI::NonNegativeNumber)->capture_default_str();

@@ -38,6 +38,7 @@ fusion::DatasetFusionOptions inputFusionOptions(const core::Dataset& dataset, co
   options.features = settings.features;
   options.frame_step = settings.frame_step;
   options.split_views = settings.split_views;
+  options.bounds_m = settings.bounds_m;
   options.grid = fusion::chooseSceneGrid(dataset, options).grid;
   return options;
 }

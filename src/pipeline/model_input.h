@@ -9,7 +9,9 @@
 #include "io/scene_cache.h"
 
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace semfuse::pipeline {
@@ -25,6 +27,8 @@ struct ModelInputSettings {
   std::vector<std::string> split_views;
   /// The dataset was made geometry-only (core::geometryOnly): kept apart in the cache.
   bool geometry_only = false;
+  /// A box given by the user (fusion::DatasetFusionOptions::bounds_m); none: chooseSceneGrid's.
+  std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds_m;
 };
 
 /// The fused-scene cache key of `sensor`'s volumes under `settings` (its view part included).

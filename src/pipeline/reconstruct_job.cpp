@@ -129,6 +129,7 @@ ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std:
   settings.features = config.fusion == nn::SensorFusion::kLearned || hand_crafted;
   settings.frame_step = request.frame_step;
   if (request.split_views) settings.split_views = config.sensors;
+  settings.bounds_m = request.bounds_m;
   const core::Stopwatch fusing;
   const fusion::ProgressFn fuse_progress = [&](const std::string& stage, size_t done, size_t n) {
     if (progress.stage) progress.stage("fuse " + stage, done, n);

@@ -11,7 +11,9 @@
 #include "pipeline/job_progress.h"
 
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace semfuse::pipeline {
@@ -55,6 +57,8 @@ struct ReconstructRequest {
   FusionWeighting weighting = FusionWeighting::kModel;
   /// The model's sensors split each trajectory (fusion::DatasetFusionOptions::split_views).
   bool split_views = false;
+  /// The scene box (min, max corners, world metres); none: the dataset's or the observed one.
+  std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds_m;
 };
 
 struct ReconstructReport {

@@ -111,6 +111,27 @@ TEST_F(ReconstructCli, MismatchedModelsAndDataAreClearErrorsWithoutOutput) {
   expect_error("--dataset builtin:room --model " + model(), "no sensor 'kinect'");
 }
 
+TEST_F(ReconstructCli, BoundsSetTheGridAndABadBoxIsAnErrorWithoutOutput) {
+  const fs::path out = dir_->path() / "cropped";
+  const auto r = cli("reconstruct --dataset " + scene() + " --model " + model() +
+                     " --bounds 0.5,0.5,0,2.5,2,1.5 -q --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json g = readJson(out / "summary.json")["grid"];
+  EXPECT_EQ(g["dims"], nlohmann::json::array({20, 15, 15}));  // 2 × 1.5 × 1.5 m at 0.1 m
+  EXPECT_NEAR(g["origin_m"][0].get<double>(), 0.55, 1e-9);
+  EXPECT_NEAR(g["origin_m"][1].get<double>(), 0.55, 1e-9);
+  EXPECT_NEAR(g["origin_m"][2].get<double>(), 0.05, 1e-9);
+  EXPECT_EQ(io::readNpz((out / "volumes.npz").string()).at("labels").as<uint8_t>().size(), 20u * 15 * 15);
+  const fs::path bad = dir_->path() / "bad-box";
+  for (const std::string box : {"0,0,0,1,1", "0,0,2,1,1,1", "0,0,0,nan,1,1"}) {
+    const auto e = cli("reconstruct --dataset " + scene() + " --model " + model() + " --bounds " + box +
+                       " --out " + bad.string());
+    EXPECT_NE(e.exit_code, 0) << box;
+    EXPECT_NE(e.output.find("--bounds"), std::string::npos) << e.output;
+    EXPECT_FALSE(fs::exists(bad)) << box;
+  }
+}
+
 TEST_F(ReconstructCli, ModelOfOtherClassesIsRejected) {
   SEMFUSE_REQUIRE_DATA("7scenes-50");  // K = 2 (occupied/free) against the model's K = 12
   const fs::path out = dir_->path() / "k";

@@ -133,5 +133,61 @@ TEST(SimulateScene, AFloorOfRoomsIsWalkedRoomByRoom) {
   EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 
+TEST(SimulateScene, TheOuterMarginExtendsTheGridPastTheRoomWithUnknownLabelsOnly) {
+  SimulationOptions o;
+  o.seed = 11;
+  o.frames = 4;
+  o.width = 64;
+  o.height = 48;
+  o.voxel_size_m = 0.1;
+  o.sensors = {"kinect"};
+  const std::vector<SensorSpec> specs = sensorSpecs(o);
+  const SimulatedScene tight = simulateScene(o, specs, 0);
+  o.outer_margin_m = 1.0;
+  const SimulatedScene wide = simulateScene(o, specs, 0);
+  // The room, its trajectory and its frames do not change with the margin.
+  EXPECT_EQ(wide.seed, tight.seed);
+  EXPECT_EQ(wide.scene->mesh.triangles.size(), tight.scene->mesh.triangles.size());
+  EXPECT_TRUE(wide.trajectory.back().matrix().isApprox(tight.trajectory.back().matrix()));
+  EXPECT_EQ(wide.dataset.sensors[0].load(3).depth_m.storage(), tight.dataset.sensors[0].load(3).depth_m.storage());
+  // Each face moves out by its own draw in [0, 1] m; the bounds and the ground truth agree.
+  const Eigen::Vector3d room_lo = tight.scene->boundsMin().cast<double>(), room_hi = tight.scene->boundsMax().cast<double>();
+  const auto& [lo, hi] = *wide.dataset.bounds_m;
+  std::set<double> draws;
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_GE(room_lo[a] - lo[a], 0.0) << a;
+    EXPECT_LE(room_lo[a] - lo[a], 1.0) << a;
+    EXPECT_GE(hi[a] - room_hi[a], 0.0) << a;
+    EXPECT_LE(hi[a] - room_hi[a], 1.0) << a;
+    draws.insert(room_lo[a] - lo[a]);
+    draws.insert(hi[a] - room_hi[a]);
+  }
+  EXPECT_EQ(draws.size(), 6u);
+  const core::LabelVolume& gt = *wide.dataset.ground_truth;
+  EXPECT_TRUE(gt.grid == core::Grid::fromBounds(lo, hi, 0.1));
+  // Outside the room's box nothing is known; inside, the same room is known (the two grids
+  // sample it at different offsets, so counts agree to a few percent, not voxel for voxel).
+  size_t outside = 0, known = 0;
+  for (int k = 0; k < gt.grid.dims.z(); ++k)
+    for (int j = 0; j < gt.grid.dims.y(); ++j)
+      for (int i = 0; i < gt.grid.dims.x(); ++i) {
+        const Eigen::Vector3d c = gt.grid.voxelCenter(i, j, k);
+        const uint8_t label = gt.labels[gt.grid.index(i, j, k)];
+        if ((c.array() < room_lo.array()).any() || (c.array() > room_hi.array()).any()) {
+          EXPECT_EQ(label, core::kUnknownLabel);
+          ++outside;
+        } else {
+          known += label != core::kUnknownLabel;
+        }
+      }
+  const auto tight_known = static_cast<double>(std::count_if(
+      tight.dataset.ground_truth->labels.begin(), tight.dataset.ground_truth->labels.end(),
+      [](uint8_t l) { return l != core::kUnknownLabel; }));
+  EXPECT_NEAR(static_cast<double>(known) / tight_known, 1.0, 0.05);
+  EXPECT_GT(outside, tight.dataset.ground_truth->labels.size() / 4);
+  o.outer_margin_m = -0.5;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace semfuse::sim
