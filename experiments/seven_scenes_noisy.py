@@ -54,14 +54,20 @@ def main(frames_dir, eval_dir, standard_model, learned_model):
         "inverse-depth": lambda: model.reconstruct(data, weighting="inverse-depth", **inputs),
         "learned": lambda: sf.Model(learned_model).reconstruct(data, **inputs),
     }
+    # What no frame observed is unknown in the ground truth and unscored; the share of it a row
+    # labels occupied says whether the networks close the scan's box with walls.
+    unknown = labels == 255
     for row, run in rows.items():
-        metrics = sf.evaluate(run(), data)
+        result = run()
+        metrics = sf.evaluate(result, data)
         metrics["seed"] = SEED
+        metrics["unknown_labelled_occupied"] = float((np.array(result.labels)[unknown] == 0).mean())
         out = pathlib.Path(eval_dir) / row / "scene_7scenes"
         out.mkdir(parents=True, exist_ok=True)
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         print(f"{row:17s} SA {metrics['sa']:.3f}  FA {metrics['fa']:.3f}  TP {metrics['completion_tp_rate']:.3f}  "
-              f"dist {metrics['surface_distance_vox']:.2f} vox")
+              f"dist {metrics['surface_distance_vox']:.2f} vox  unobserved labelled occupied "
+              f"{metrics['unknown_labelled_occupied']:.3f}")
 
 
 if __name__ == "__main__":
