@@ -15,10 +15,7 @@ if [ ! -d "$frames_dir" ]; then
   # A user's clone skips (77); CI must not pass by skipping.
   [ "${CI:-}" = true ] && exit 1 || exit 77
 fi
-# The rooms' grids reach up to 1 m past their walls (unknown there): a real scan's box is just
-# the extent of what was seen, and networks trained on grids that end at walls put walls on its
-# faces (docs/results.md).
-exp_data kinect,noisy-kinect --outer-margin 1
+exp_data kinect,noisy-kinect
 
 exp_train kinect.geometry --sensors kinect --geometry --epochs "$base_epochs"
 pair=(--sensors kinect,noisy-kinect --frame-step 10 --target visible --geometry --epochs "$finetune_epochs"

@@ -51,8 +51,6 @@ void runSimulate(SimulateArgs a) {
   if (!mesh && !a.user.poses_path.empty()) throw std::invalid_argument("--poses needs --mesh");
   if (!mesh && a.up != "z") throw std::invalid_argument("--up needs --mesh");
   if (mesh && a.floor != "1x1") throw std::invalid_argument("--floor and --mesh exclude each other");
-  if (mesh && a.options.outer_margin_m > 0)
-    throw std::invalid_argument("--outer-margin and --mesh exclude each other: a mesh's grid is its bounding box");
   if (!a.user.poses_path.empty() && a.frames_given)
     throw std::invalid_argument("--frames and --poses exclude each other: the poses file sets the frames");
   a.user.y_up = a.up == "y";
@@ -119,10 +117,6 @@ row-major; camera x right, y down, z forward). See docs/simulator.md.)");
   cmd->add_option("--floor", args->floor,
                   "Rooms per scene, ROWSxCOLS side by side (a floor of rooms walked room by room, --frames each)")
       ->capture_default_str();
-  cmd->add_option("--outer-margin", args->options.outer_margin_m,
-                  "A room's grid reaches past its outer faces by up to this (m, drawn per face; unknown "
-                  "there): networks then cannot learn that a grid's border is wall")
-      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
   cmd->add_option("--mesh", args->user.mesh_path, "Simulate your own scene: an OBJ or PLY mesh (metres)")->check(CLI::ExistingFile);
   cmd->add_option("--labels", args->user.labels_path, "With --mesh: JSON map of object names to classes")->check(CLI::ExistingFile);
   cmd->add_option("--poses", args->user.poses_path, "With --mesh: camera-to-world poses, one per line")->check(CLI::ExistingFile);

@@ -12,7 +12,6 @@
 #include <random>
 #include <set>
 #include <stdexcept>
-#include <utility>
 
 namespace semfuse::sim {
 
@@ -29,8 +28,6 @@ void SimulationOptions::validate() const {
     throw std::invalid_argument("--pitch: need -80 <= MIN <= MAX <= 80 degrees");
   if (floor_rows < 1 || floor_cols < 1 || floor_rows * floor_cols > 400)
     throw std::invalid_argument("--floor: need 1 to 400 rooms (ROWSxCOLS)");
-  if (!(outer_margin_m >= 0 && outer_margin_m <= 10))
-    throw std::invalid_argument("--outer-margin: need 0 to 10 metres");
 }
 
 SensorSpec parseSensorSpec(const std::string& text, int width, int height) {
@@ -97,26 +94,6 @@ double fastestRate(const std::vector<SensorSpec>& specs) {
   return max_rate;
 }
 
-/// How far the grid reaches past the scene's bounding box below and above. A user's mesh gets
-/// a voxel: the voxels behind its outermost surfaces (walls, floor and ceiling on the bounding
-/// box), which hold them in fusion's convention. A generated room gets its own draw per face
-/// (SimulationOptions::outer_margin_m), from an engine of its own so that nothing else the room
-/// draws changes with the margin.
-std::pair<Eigen::Vector3d, Eigen::Vector3d> outerMargins(const SimulationOptions& options, const Scene& scene,
-                                                         uint64_t room_seed) {
-  if (!scene.objects.empty()) {
-    const Eigen::Vector3d voxel = Eigen::Vector3d::Constant(options.voxel_size_m);
-    return {voxel, voxel};
-  }
-  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
-  if (options.outer_margin_m > 0) {
-    std::mt19937_64 rng(mixSeed(room_seed ^ 0x6D617267696E));
-    std::uniform_real_distribution<double> draw(0.0, options.outer_margin_m);
-    for (int a = 0; a < 3; ++a) lo[a] = draw(rng), hi[a] = draw(rng);
-  }
-  return {lo, hi};
-}
-
 /// The dataset of out.scene seen along out.trajectory by `specs`, with ground truth.
 void assembleDataset(const SimulationOptions& options, const std::vector<SensorSpec>& specs,
                      std::shared_ptr<const Renderer> renderer, SimulatedScene& out) {
@@ -126,9 +103,11 @@ void assembleDataset(const SimulationOptions& options, const std::vector<SensorS
   ds.name = out.name;
   ds.root = "generated:" + ds.name;
   ds.labels.classes = scene->classes;
-  const auto [margin_lo, margin_hi] = outerMargins(options, *scene, out.seed);
-  const Eigen::Vector3d lo = scene->boundsMin().cast<double>() - margin_lo;
-  const Eigen::Vector3d hi = scene->boundsMax().cast<double>() + margin_hi;
+  // A user's mesh gets a voxel of margin: the voxels behind its outermost surfaces (walls,
+  // floor and ceiling on the bounding box), which hold them in fusion's convention.
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(scene->objects.empty() ? 0.0 : options.voxel_size_m);
+  const Eigen::Vector3d lo = scene->boundsMin().cast<double>() - margin;
+  const Eigen::Vector3d hi = scene->boundsMax().cast<double>() + margin;
   ds.bounds_m = std::make_pair(lo, hi);
   for (size_t k = 0; k < specs.size(); ++k) {
     const SensorSpec spec = specs[k];

@@ -30,11 +30,6 @@ struct SimulationOptions {
   /// Rooms per floor (rows × cols, generateFloor): 1 × 1 is one room per scene; more makes every
   /// scene a floor of rooms side by side, walked through room by room with `frames` frames each.
   int floor_rows = 1, floor_cols = 1;
-  /// A generated room's grid (and ground truth) reaches past its outer faces by a margin drawn
-  /// per face, uniform in [0, outer_margin_m] from the room's seed, labelled unknown. With none,
-  /// every grid ends at its walls, floor and ceiling, and a network trained on such grids learns
-  /// that the border of a grid is structure — which puts walls on the box faces of a real scan.
-  double outer_margin_m = 0;
 
   /// Throws std::invalid_argument naming the offending option.
   void validate() const;
