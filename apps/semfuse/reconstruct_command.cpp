@@ -28,6 +28,7 @@ struct ReconstructArgs {
   std::vector<double> bounds;
   int tile = 0;
   int margin = nn::kDefaultTileMargin;
+  int border = -1;
   std::string weighting = "model";
   bool split_views = false;
   int threads = 0;
@@ -50,6 +51,7 @@ void runReconstruct(const ReconstructArgs& a, const std::string& command_line) {
   request.frame_step = a.frame_step;
   request.tile_voxels = a.tile;
   request.margin_voxels = a.margin;
+  request.border_voxels = a.border;
   request.weighting = pipeline::parseFusionWeighting(a.weighting);
   request.split_views = a.split_views;
   request.bounds_m = bounds;
@@ -105,6 +107,11 @@ Examples:
       ->check(CLI::IsMember({"auto", "native", "7scenes", "tum", "scannet", "nyu"}))->capture_default_str();
   cmd->add_option("--tile", args->tile, "Tile size in x/y (voxels; 0: automatic from memory)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--margin", args->margin, "Tile overlap on every side (voxels)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--border", args->border,
+                  "Unobserved voxels the network sees beyond the scene's faces, up to --margin (default: " +
+                      std::to_string(pipeline::kObservedBoxBorder) +
+                      " when the box is what the frames observed, 0 for a dataset's own box or --bounds)")
+      ->check(CLI::Range(-1, 1000));
   cmd->add_flag("--split-views", args->split_views,
                 "The model's sensors split each trajectory: the i-th of n fuses only the i-th of n "
                 "consecutive parts of its frames (the paper's \"half\" rows)");

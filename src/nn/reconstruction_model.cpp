@@ -259,7 +259,7 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
   torch::InferenceMode inference;
 
   // The scene is padded to the level multiple with unobserved voxels (tile boxes reaching past
-  // it are cut with zeros there).
+  // it are cut with zeros there), and boxes reach `border` voxels past its faces.
   const core::Grid& grid = scene.grid();
   const int64_t nz = grid.dims.z(), ny = grid.dims.y(), nx = grid.dims.x();
   const int64_t pz = ceilTo(nz, m), py = ceilTo(ny, m), px = ceilTo(nx, m);
@@ -273,12 +273,14 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
                                                       : core::availableMemoryBytes() / 2;
   const uint64_t bpv = inferenceBytesPerVoxel();
   const int64_t margin = ceilTo(std::max(0, options.margin_voxels), m);
+  const int64_t border = std::min(margin, ceilTo(std::max(0, options.border_voxels), m));
+  const int64_t bz = pz + 2 * border;  // the height of every box
   int64_t tile = options.tile_voxels > 0 ? ceilTo(options.tile_voxels, m) : 0;
-  if (tile == 0 && static_cast<uint64_t>(pz * py * px) * bpv > budget) {
+  if (tile == 0 && static_cast<uint64_t>(bz * (py + 2 * border) * (px + 2 * border)) * bpv > budget) {
     tile = m;
-    while (static_cast<uint64_t>(pz) * (tile + m + 2 * margin) * (tile + m + 2 * margin) * bpv <= budget)
+    while (static_cast<uint64_t>(bz) * (tile + m + 2 * margin) * (tile + m + 2 * margin) * bpv <= budget)
       tile += m;
-    if (static_cast<uint64_t>(pz) * (tile + 2 * margin) * (tile + 2 * margin) * bpv > budget)
+    if (static_cast<uint64_t>(bz) * (tile + 2 * margin) * (tile + 2 * margin) * bpv > budget)
       throw std::invalid_argument("the scene is too tall for the memory budget (" +
                                   core::formatBytes(budget) + ") even in the smallest tiles");
   }
@@ -292,6 +294,7 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
   out.tiles = static_cast<int>(tiles_x * tiles_y);
   out.tile_voxels = static_cast<int>(tile);
   out.margin_voxels = tile ? static_cast<int>(margin) : 0;
+  out.border_voxels = static_cast<int>(border);
   out.probabilities.assign(static_cast<size_t>(V * K), 0.f);
   if (learned) out.confidences.assign(c.sensors.size(), std::vector<float>(static_cast<size_t>(V), 0.f));
 
@@ -311,8 +314,8 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
     for (int64_t tx = 0; tx < tiles_x; ++tx) {
       const int64_t y0 = tile ? ty * tile : 0, y1 = tile ? std::min(py, y0 + tile) : py;
       const int64_t x0 = tile ? tx * tile : 0, x1 = tile ? std::min(px, x0 + tile) : px;
-      const int64_t by0 = std::max<int64_t>(0, y0 - margin), by1 = std::min(py, y1 + margin);
-      const int64_t bx0 = std::max<int64_t>(0, x0 - margin), bx1 = std::min(px, x1 + margin);
+      const int64_t by0 = std::max(-border, y0 - margin), by1 = std::min(py + border, y1 + margin);
+      const int64_t bx0 = std::max(-border, x0 - margin), bx1 = std::min(px + border, x1 + margin);
       // The tile's core inside the real scene.
       const int64_t cy0 = y0 - by0, cx0 = x0 - bx0;
       const int64_t cy1 = std::min(y1, ny), cx1 = std::min(x1, nx);
@@ -321,8 +324,8 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
         if (options.progress) options.progress(done, total);
         continue;
       }
-      const Eigen::Vector3i lo(static_cast<int>(bx0), static_cast<int>(by0), 0);
-      const Eigen::Vector3i hi(static_cast<int>(bx1), static_cast<int>(by1), static_cast<int>(pz));
+      const Eigen::Vector3i lo(static_cast<int>(bx0), static_cast<int>(by0), static_cast<int>(-border));
+      const Eigen::Vector3i hi(static_cast<int>(bx1), static_cast<int>(by1), static_cast<int>(pz + border));
       const std::array<int64_t, 6> shape{by1 - by0, bx1 - bx0, cy0, cx0, cy1 - y0, cx1 - x0};
       const bool observed = scene.observedIn(lo, hi);
       if (!observed) ++out.tiles_without_data;
@@ -362,7 +365,7 @@ Reconstruction ReconstructionModel::reconstruct(const core::SceneTiles& scene,
         }
         // Cores with the label (or nothing) fastest.
         auto core_of = [&](const torch::Tensor& t) {
-          return t.slice(2, 0, nz).slice(3, cy0, cy0 + (cy1 - y0)).slice(4, cx0, cx0 + (cx1 - x0))
+          return t.slice(2, border, border + nz).slice(3, cy0, cy0 + (cy1 - y0)).slice(4, cx0, cx0 + (cx1 - x0))
               .permute({0, 2, 3, 4, 1}).contiguous();
         };
         computed = {shape, core_of(torch::softmax(pd.logits(u0), 1)), {}};

@@ -28,6 +28,12 @@ struct ReconstructOptions {
   /// that do.
   int tile_voxels = 0;
   int margin_voxels = kDefaultTileMargin;
+  /// Unobserved voxels the network sees beyond every face of the scene (rounded up to the level
+  /// multiple, at most the margin; not in the output). 0: the scene's faces are the network's
+  /// border, as in training, where a generated room's grid ends at its walls. A scan whose box is
+  /// just the extent of what was observed wants context there: at its own border the network
+  /// builds structure (docs/model.md, "The border of the scene").
+  int border_voxels = 0;
   /// 0: half the memory the kernel reports as available.
   uint64_t memory_budget_bytes = 0;
   /// Called as (iterations done, total iterations over all tiles).
@@ -47,6 +53,7 @@ struct Reconstruction {
   int tiles_without_data = 0;
   int tile_voxels = 0;  ///< core tile size used (0 when untiled)
   int margin_voxels = 0;
+  int border_voxels = 0;  ///< context beyond the scene's faces used (ReconstructOptions)
 };
 
 class ReconstructionModel {

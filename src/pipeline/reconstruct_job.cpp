@@ -148,6 +148,13 @@ ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std:
   nn::ReconstructOptions ro;
   ro.tile_voxels = request.tile_voxels;
   ro.margin_voxels = request.margin_voxels;
+  ro.border_voxels = request.border_voxels;
+  if (ro.border_voxels < 0) {
+    fusion::DatasetFusionOptions grid_choice;
+    grid_choice.voxel_size_m = settings.voxel_size_m;
+    grid_choice.bounds_m = settings.bounds_m;
+    ro.border_voxels = fusion::chooseSceneGrid(dataset, grid_choice).source == "observed" ? kObservedBoxBorder : 0;
+  }
   ro.progress = [&](size_t done, size_t n) {
     if (progress.stage) progress.stage("reconstruct", done, n);
   };
@@ -190,7 +197,7 @@ ReconstructReport reconstructToDirectory(nn::ReconstructionModel& model, const s
   summary["weighting"] = toString(request.weighting);
   summary["split_views"] = run.split_views;
   summary["tiles"] = {{"count", r.tiles}, {"without_data", r.tiles_without_data}, {"tile_voxels", r.tile_voxels},
-                      {"margin_voxels", r.margin_voxels}};
+                      {"margin_voxels", r.margin_voxels}, {"border_voxels", r.border_voxels}};
   summary["confidences"] = confidences;
   summary["meshes"] = meshes;
   summary["label_counts"] = io::labelCountsJson(r.labels.labels, dataset.labels);

@@ -59,7 +59,15 @@ struct ReconstructRequest {
   bool split_views = false;
   /// The scene box (min, max corners, world metres); none: the dataset's or the observed one.
   std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds_m;
+  /// Unobserved context beyond the scene's faces (nn::ReconstructOptions::border_voxels);
+  /// negative: kObservedBoxBorder when the grid is the box of what was observed (no ground
+  /// truth, stored bounds or bounds_m), else 0.
+  int border_voxels = -1;
 };
+
+/// The automatic border of a box of what was observed, in voxels: enough that the structure a
+/// network builds at its border falls outside the kept scene (docs/model.md).
+inline constexpr int kObservedBoxBorder = 16;
 
 struct ReconstructReport {
   core::Grid grid;

@@ -153,8 +153,10 @@ TEST_F(ReconstructCli, RealDepthWithoutSemanticsGetsTheShippedGeometryModel) {
   EXPECT_EQ(fs::path(s["model"]["path"].get<std::string>()).filename(), "kinect.geometry.pt");
   EXPECT_EQ(s["classes"], nlohmann::json::array({"occupied"}));
   EXPECT_EQ(s["command"], "semfuse " + args);  // the command as given, to run it again
+  // The box is what the frames observed, so the network sees unobserved context past its faces.
+  EXPECT_EQ(s["tiles"]["border_voxels"], 16);
   // Against the fused input of the same frames on the same grid: what the frames saw occupied
-  // stays occupied and what they saw free stays free (the shipped model keeps 98 % / 99.7 %).
+  // stays occupied and what they saw free stays free (the shipped model keeps 97.1 % / 98.8 %).
   ASSERT_EQ(cli("fuse --dataset " + frames + " --voxel-size 0.05 -q --out " + input.string()).exit_code, 0);
   const auto net = io::readNpz((out / "volumes.npz").string()).at("labels").as<uint8_t>();
   const auto fused = io::readNpz((input / "volumes.npz").string()).at("labels").as<uint8_t>();
@@ -167,6 +169,15 @@ TEST_F(ReconstructCli, RealDepthWithoutSemanticsGetsTheShippedGeometryModel) {
   ASSERT_GT(occupied, 1000);
   EXPECT_GT(double(kept_occupied) / occupied, 0.95);
   EXPECT_GT(double(kept_free) / free, 0.98);
+  // What no frame saw is not walled in: the shipped model labels 12.6 % of it occupied (a model
+  // trained on every frame against the full ground truth, without the border, 47.6 %: walls on
+  // the box's faces and a solid block around the scan; with the border, 34.9 %).
+  const auto count = io::readNpz((out / "volumes.npz").string()).at("count").as<float>();
+  int64_t unobserved = 0, unobserved_occupied = 0;
+  for (size_t i = 0; i < net.size(); ++i)
+    if (count[i] == 0) ++unobserved, unobserved_occupied += net[i] == 0;
+  ASSERT_GT(unobserved, 100000);
+  EXPECT_LT(double(unobserved_occupied) / unobserved, 0.2);
 }
 
 }  // namespace

@@ -368,6 +368,51 @@ TEST(ReconstructionModel, TiledInferenceCoversEveryVoxelLikeUntiled) {
   EXPECT_GT(m.reconstruct(scene, budget).tiles, 1);
 }
 
+TEST(ReconstructionModel, ABorderIsTheSceneRunZeroPaddedAndCutBack) {
+  // The network sees `border` unobserved voxels beyond every face; the output is the scene's.
+  // The same as padding the scene with unobserved voxels by hand and keeping its interior.
+  ReconstructionModel m = ReconstructionModel::create(config(SensorFusion::kLearned, {"k", "s"}, 6), 7);
+  const core::SceneVolumes scene = randomScene({"k", "s"}, {21, 18, 10}, 9);
+  const int b = 2 * m.config().levelMultiple();
+  ReconstructOptions o;
+  o.border_voxels = b;
+  const Reconstruction bordered = m.reconstruct(scene, o);
+  const Eigen::Vector3i pad = Eigen::Vector3i::Constant(b);
+  const core::SceneVolumes padded = core::DenseSceneTiles(scene).cut(-pad, scene.grid.dims + pad);
+  const Reconstruction reference = m.reconstruct(padded);
+  const Reconstruction plain = m.reconstruct(scene);
+  EXPECT_EQ(bordered.border_voxels, b);
+  EXPECT_EQ(plain.border_voxels, 0);
+  EXPECT_TRUE(bordered.grid == scene.grid);
+  const int64_t K = bordered.num_labels;
+  size_t differs_from_plain = 0;
+  for (int z = 0; z < 10; ++z)
+    for (int y = 0; y < 18; ++y)
+      for (int x = 0; x < 21; ++x) {
+        const int64_t v = scene.grid.index(x, y, z), r = padded.grid.index(x + b, y + b, z + b);
+        for (int64_t k = 0; k < K; ++k) {
+          ASSERT_NEAR(bordered.probabilities[size_t(v * K + k)], reference.probabilities[size_t(r * K + k)], 1e-6);
+          differs_from_plain += std::abs(bordered.probabilities[size_t(v * K + k)] - plain.probabilities[size_t(v * K + k)]) > 1e-4;
+        }
+        ASSERT_NEAR(bordered.confidences[0][size_t(v)], reference.confidences[0][size_t(r)], 1e-6);
+      }
+  // Without the border the faces are the network's padding, which changes what it computes there.
+  EXPECT_GT(differs_from_plain, 0u);
+  // Tiles reach past the faces too: with a margin that makes every tile's box the whole bordered
+  // scene, each tile computes what the untiled run does, so only the bookkeeping of cores and
+  // border can differ.
+  ReconstructOptions tiled = o;
+  tiled.tile_voxels = 8;
+  tiled.margin_voxels = 32;
+  const Reconstruction t = m.reconstruct(scene, tiled);
+  EXPECT_EQ(t.tiles, 3 * 3);
+  EXPECT_EQ(t.border_voxels, b);
+  for (size_t i = 0; i < t.probabilities.size(); ++i) ASSERT_NEAR(t.probabilities[i], bordered.probabilities[i], 1e-6) << i;
+  // A border is at most the tile margin.
+  o.margin_voxels = m.config().levelMultiple();
+  EXPECT_EQ(m.reconstruct(scene, o).border_voxels, m.config().levelMultiple());
+}
+
 /// The dense tiles of a scene, claiming every box observed: every tile is run.
 class EveryTileRun : public core::DenseSceneTiles {
  public:
