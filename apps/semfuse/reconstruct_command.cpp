@@ -80,7 +80,9 @@ index.html (a report to open in a browser: render, class legend, metrics once `e
 confidence slices, links to the files).
 The whole scene is processed at once when it fits half the available memory, else in tiles
 (--tile) with --margin voxels of overlap, each cut from the fused blocks when it runs; tiles that
-no sensor observed share one computed response (docs/model.md). Without --model a shipped model is used
+no sensor observed share one computed response (docs/model.md). A box that is just what the frames
+observed (no ground truth, stored bounds or --bounds) is run with --border voxels of unobserved
+context past its faces, so that no walls are built on them. Without --model a shipped model is used
 (models/README.md): the one trained for --sensors (models/<s1>+<s2>.learned.pt, else
 .standard.pt), else the single-sensor default (models/kinect.standard.pt); for depth without
 semantics (7-Scenes, TUM: K = 2) models/<s1>+<s2>.geometry.pt, else models/kinect.geometry.pt.
@@ -108,7 +110,7 @@ Examples:
   cmd->add_option("--tile", args->tile, "Tile size in x/y (voxels; 0: automatic from memory)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--margin", args->margin, "Tile overlap on every side (voxels)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--border", args->border,
-                  "Unobserved voxels the network sees beyond the scene's faces, up to --margin (default: " +
+                  "Unobserved voxels the network sees beyond the scene's faces, up to --margin (-1, the default: " +
                       std::to_string(pipeline::kObservedBoxBorder) +
                       " when the box is what the frames observed, 0 for a dataset's own box or --bounds)")
       ->check(CLI::Range(-1, 1000));
