@@ -468,13 +468,16 @@ PYBIND11_MODULE(_semfuse, m) {
       .def_property_readonly("num_parameters", &nn::ReconstructionModel::numParameters)
       .def("reconstruct",
            [](nn::ReconstructionModel& model, const core::Dataset& ds, py::object sensors, int frame_step,
-              const std::string& weighting, double voxel_size, py::object progress) {
+              const std::string& weighting, double voxel_size, py::object bounds, int border, py::object progress) {
              pipeline::ReconstructRequest r;
              if (!sensors.is_none()) r.sensors = sensors.cast<std::vector<std::string>>();
              if (frame_step < 1) throw std::invalid_argument("frame_step must be >= 1");
+             if (border < -1) throw std::invalid_argument("border must be >= 0 (or -1: automatic)");
              r.frame_step = frame_step;
              r.weighting = pipeline::parseFusionWeighting(weighting);
              r.voxel_size_m = voxel_size;
+             if (!bounds.is_none()) r.bounds_m = boundsFrom(bounds);
+             r.border_voxels = border;
              auto out = std::make_unique<Reconstruction>();
              out->labels = model.config().labels;
              return withoutGil(progress, [&](Progress& p) {
@@ -484,12 +487,17 @@ PYBIND11_MODULE(_semfuse, m) {
              });
            },
            py::arg("dataset"), py::arg("sensors") = py::none(), py::arg("frame_step") = 1, py::arg("weighting") = "model",
-           py::arg("voxel_size") = 0.0, py::arg("progress") = py::none(),
+           py::arg("voxel_size") = 0.0, py::arg("bounds") = py::none(), py::arg("border") = -1,
+           py::arg("progress") = py::none(),
            "Fuses the model's sensors of `dataset` and reconstructs the whole scene, as `semfuse reconstruct`. "
-           "weighting: model, inverse-variance, inverse-depth (standard models).");
+           "weighting: model, inverse-variance, inverse-depth (standard models). bounds: the scene box "
+           "(xmin, ymin, zmin, xmax, ymax, zmax), as for fuse. border: unobserved voxels the network sees past the "
+           "scene's faces (-1: 16 for a box of what was observed, else 0; as --border).");
 
   py::class_<Reconstruction>(m, "Reconstruction", "A scene reconstructed by a model.")
       .def_property_readonly("grid", [](const Reconstruction& r) { return r.run.reconstruction.grid; })
+      .def_property_readonly("border", [](const Reconstruction& r) { return r.run.reconstruction.border_voxels; },
+                             "Unobserved voxels the network saw past the scene's faces.")
       .def_property_readonly("classes", [](const Reconstruction& r) { return r.labels.classes; })
       .def_property_readonly("labels", [](py::object self) {
         auto& r = self.cast<Reconstruction&>().run.reconstruction;

@@ -208,6 +208,28 @@ def test_reconstruction_through_python_equals_the_cli(room, tmp_path):
         assert python_metrics[key] == pytest.approx(cli_metrics[key], abs=1e-12), key
 
 
+def test_a_real_scans_box_gets_the_border_bounds_do_not(seven_scenes, tmp_path):
+    model = sf.Model(str(REPO / "models" / "kinect.geometry.pt"))
+    auto = model.reconstruct(seven_scenes)  # the box of what the frames observed
+    assert auto.border == 16
+    cli("reconstruct", "-q", "--dataset", shared("7scenes-50"), "--out", tmp_path / "rec")
+    with np.load(tmp_path / "rec" / "volumes.npz") as v:
+        np.testing.assert_array_equal(auto.labels, v["labels"])
+    none = model.reconstruct(seven_scenes, border=0)
+    assert none.border == 0
+    # Without context past the faces the network builds structure on them.
+    faces = np.concatenate([a[[0, -1]].ravel() for a in (none.labels, none.labels.transpose(1, 0, 2),
+                                                         none.labels.transpose(2, 0, 1))])
+    faces_auto = np.concatenate([a[[0, -1]].ravel() for a in (auto.labels, auto.labels.transpose(1, 0, 2),
+                                                              auto.labels.transpose(2, 0, 1))])
+    assert (faces == 0).mean() > (faces_auto == 0).mean() + 0.2
+    box = model.reconstruct(seven_scenes, bounds=(-2, -1.5, 1, 0, 0.5, 3))
+    assert box.border == 0  # a box the user gave is the scene's own
+    assert box.grid.dims == (40, 40, 40)
+    with pytest.raises(ValueError, match="border"):
+        model.reconstruct(seven_scenes, border=-2)
+
+
 def test_progress_reaches_the_callback_and_its_exceptions_come_back(room):
     calls = []
     sf.fuse(room, sensors=["kinect"], progress=lambda stage, done, total: calls.append((stage, done, total)))
