@@ -17,9 +17,8 @@ namespace semfuse::cli {
 /// "scannet").
 core::Dataset openDatasetArg(const std::string& dataset, const std::string& format);
 
-/// The --bounds argument (xmin,ymin,zmin,xmax,ymax,zmax in world metres) as min / max corners;
-/// none when it was not given. Throws std::invalid_argument unless it is 6 finite numbers with
-/// each min below its max.
+/// The --bounds argument (xmin,ymin,zmin,xmax,ymax,zmax in world metres) as min / max corners
+/// (core::boxFromCorners); none when it was not given. Errors name --bounds.
 std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boundsArg(const std::vector<double>& bounds);
 
 /// The help text of --bounds, shared by the verbs that take it.

@@ -154,11 +154,14 @@ inline py::dict intrinsicsDict(const core::PinholeIntrinsics& k) {
   return d;
 }
 
-/// (xmin, ymin, zmin, xmax, ymax, zmax) as two corners.
+/// (xmin, ymin, zmin, xmax, ymax, zmax) as two corners (core::boxFromCorners: ValueError unless
+/// 6 finite numbers with each min below its max).
 inline std::pair<Eigen::Vector3d, Eigen::Vector3d> boundsFrom(const py::object& o) {
-  const auto v = o.cast<std::vector<double>>();
-  if (v.size() != 6) throw py::value_error("bounds: expected (xmin, ymin, zmin, xmax, ymax, zmax)");
-  return {Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5])};
+  try {
+    return core::boxFromCorners(o.cast<std::vector<double>>());
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(std::string("bounds: ") + e.what());
+  }
 }
 
 }  // namespace semfuse::python

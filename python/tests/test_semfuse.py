@@ -228,6 +228,8 @@ def test_a_real_scans_box_gets_the_border_bounds_do_not(seven_scenes, tmp_path):
     assert box.grid.dims == (40, 40, 40)
     with pytest.raises(ValueError, match="border"):
         model.reconstruct(seven_scenes, border=-2)
+    with pytest.raises(ValueError, match="bounds"):
+        model.reconstruct(seven_scenes, bounds=(0, 0, 2, 1, 1, 1))
 
 
 def test_progress_reaches_the_callback_and_its_exceptions_come_back(room):

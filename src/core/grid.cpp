@@ -6,6 +6,14 @@
 
 namespace semfuse::core {
 
+std::pair<Eigen::Vector3d, Eigen::Vector3d> boxFromCorners(const std::vector<double>& v) {
+  if (v.size() != 6) throw std::invalid_argument("a box takes 6 numbers: xmin,ymin,zmin,xmax,ymax,zmax");
+  const Eigen::Vector3d lo(v[0], v[1], v[2]), hi(v[3], v[4], v[5]);
+  if (!lo.allFinite() || !hi.allFinite() || !(lo.array() < hi.array()).all())
+    throw std::invalid_argument("a box needs every min finite and below its max (xmin,ymin,zmin,xmax,ymax,zmax)");
+  return {lo, hi};
+}
+
 Grid Grid::fromBounds(const Eigen::Vector3d& min_m, const Eigen::Vector3d& max_m,
                       double voxel_size_m) {
   if (!(voxel_size_m > 0) || !std::isfinite(voxel_size_m))

@@ -4,6 +4,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace semfuse::core {
 
@@ -42,5 +44,9 @@ struct Grid {
   }
   std::string describe() const;  ///< "nx×ny×nz at 0.05 m, origin (x, y, z)"
 };
+
+/// A scene box given as (xmin, ymin, zmin, xmax, ymax, zmax) world metres, as min / max corners.
+/// Throws std::invalid_argument unless it is 6 finite numbers with each min below its max.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> boxFromCorners(const std::vector<double>& v);
 
 }  // namespace semfuse::core

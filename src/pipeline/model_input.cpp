@@ -21,6 +21,13 @@ io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::
   return key;
 }
 
+fusion::SceneGrid modelInputGrid(const core::Dataset& dataset, const ModelInputSettings& settings) {
+  fusion::DatasetFusionOptions options;
+  options.voxel_size_m = settings.voxel_size_m;
+  options.bounds_m = settings.bounds_m;
+  return fusion::chooseSceneGrid(dataset, options);
+}
+
 namespace {
 
 /// The model's sensors of `dataset` (unknown names throw, listing the available ones) and the
@@ -38,8 +45,7 @@ fusion::DatasetFusionOptions inputFusionOptions(const core::Dataset& dataset, co
   options.features = settings.features;
   options.frame_step = settings.frame_step;
   options.split_views = settings.split_views;
-  options.bounds_m = settings.bounds_m;
-  options.grid = fusion::chooseSceneGrid(dataset, options).grid;
+  options.grid = modelInputGrid(dataset, settings).grid;
   return options;
 }
 

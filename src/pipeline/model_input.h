@@ -31,6 +31,10 @@ struct ModelInputSettings {
   std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds_m;
 };
 
+/// The grid a model's input is fused on (fusion::chooseSceneGrid under `settings`): its source
+/// says whether it is the dataset's own box or, "observed", just the extent of what was seen.
+fusion::SceneGrid modelInputGrid(const core::Dataset& dataset, const ModelInputSettings& settings);
+
 /// The fused-scene cache key of `sensor`'s volumes under `settings` (its view part included).
 io::SceneCacheKey sensorCacheKey(const ModelInputSettings& settings, const std::string& sensor);
 

@@ -149,12 +149,8 @@ ReconstructedScene reconstructDataset(nn::ReconstructionModel& model, const std:
   ro.tile_voxels = request.tile_voxels;
   ro.margin_voxels = request.margin_voxels;
   ro.border_voxels = request.border_voxels;
-  if (ro.border_voxels < 0) {
-    fusion::DatasetFusionOptions grid_choice;
-    grid_choice.voxel_size_m = settings.voxel_size_m;
-    grid_choice.bounds_m = settings.bounds_m;
-    ro.border_voxels = fusion::chooseSceneGrid(dataset, grid_choice).source == "observed" ? kObservedBoxBorder : 0;
-  }
+  if (ro.border_voxels < 0)
+    ro.border_voxels = modelInputGrid(dataset, settings).source == "observed" ? kObservedBoxBorder : 0;
   ro.progress = [&](size_t done, size_t n) {
     if (progress.stage) progress.stage("reconstruct", done, n);
   };

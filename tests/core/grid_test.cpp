@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <stdexcept>
+
 namespace semfuse::core {
 namespace {
 
@@ -11,6 +14,16 @@ TEST(Grid, FromBoundsCoversBoxAndCentresVoxels) {
   EXPECT_NEAR(g.origin_m.x(), 0.025, 1e-12);
   EXPECT_NEAR(g.maxCorner().x(), 1.0, 1e-12);
   EXPECT_EQ(g.numVoxels(), 1000);
+}
+
+TEST(Grid, ABoxFromCornersIsSixFiniteNumbersWithEachMinBelowItsMax) {
+  const auto [lo, hi] = boxFromCorners({-1, 0, 0.5, 2, 3, 4.5});
+  EXPECT_EQ(lo, Eigen::Vector3d(-1, 0, 0.5));
+  EXPECT_EQ(hi, Eigen::Vector3d(2, 3, 4.5));
+  EXPECT_THROW(boxFromCorners({0, 0, 0, 1, 1}), std::invalid_argument);
+  EXPECT_THROW(boxFromCorners({0, 0, 2, 1, 1, 1}), std::invalid_argument);  // zmin > zmax
+  EXPECT_THROW(boxFromCorners({0, 0, 1, 1, 1, 1}), std::invalid_argument);  // empty along z
+  EXPECT_THROW(boxFromCorners({0, 0, 0, std::nan(""), 1, 1}), std::invalid_argument);
 }
 
 TEST(Grid, IndexAndCoordsAreInverse) {
