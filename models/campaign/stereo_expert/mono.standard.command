@@ -1,0 +1,1 @@
+semfuse train --data /work/exp_stereo/rooms --iterations 20 --batch 4 --accumulate 2 --crop 24 --crops-per-scene 1 --lr 1e-3 --warmup-steps 100 --schedule cosine --min-lr 1e-5 --ema 0.998 --validate-every 5 --checkpoint-every 2 --sensors mono --epochs 60 --init-from /work/main/models/kinect.standard.pt --out /work/exp_stereo/models/mono.standard.pt
