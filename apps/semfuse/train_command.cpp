@@ -40,6 +40,15 @@ void runTrain(TrainArgs a, const CLI::App& cmd) {
     if (!std::filesystem::exists(a.out))
       throw core::IoError(a.out, "no checkpoint to resume from");
     const int epochs = cmd.count("--epochs") ? a.options.epochs : 0;
+    const nn::Trainer::SavedProgress saved = nn::Trainer::savedProgress(a.out);
+    const int target = epochs > 0 ? epochs : saved.epochs;
+    if (saved.epochs_done >= target) {
+      // Without loading (or fusing) its scenes: an experiment script resumes every run it lists.
+      if (!a.quiet)
+        std::fprintf(stderr, "%s: already trained (%d of %d epochs), nothing to do\n", a.out.c_str(),
+                     saved.epochs_done, target);
+      return;
+    }
     trainer = std::make_unique<nn::Trainer>(nn::Trainer::resume(a.out, epochs, load));
     if (!a.quiet)
       std::fprintf(stderr, "resuming %s after epoch %d of %d\n", a.out.c_str(), trainer->epochsDone(),
@@ -103,7 +112,8 @@ from every training scene (rotated by k*90 deg about z, flipped in x/y). Checkpo
 written atomically) hold everything inference needs plus the optimiser state; the log goes to
 MODEL.log.csv and MODEL.log.json; each validation whose (SA + FA) / 2 beats the best so far
 writes NAME.best.pt beside NAME.pt (with --ema, the averaged weights). --resume continues a
-stopped run and ends where an uninterrupted run would. See docs/model.md.
+stopped run and ends where an uninterrupted run would; on a finished run it does nothing (and
+needs no data). See docs/model.md.
 
 Examples:
   semfuse simulate --scenes 12 --sensors kinect,stereo-sgbm --out sim

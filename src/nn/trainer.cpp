@@ -569,6 +569,16 @@ Trainer::Trainer(const TrainingOptions& options, const TrainingSceneLoader& load
   impl_->makeOptimizer();
 }
 
+Trainer::SavedProgress Trainer::savedProgress(const std::string& checkpoint) {
+  const nlohmann::json rec = ReconstructionModel::load(checkpoint).training();
+  try {
+    if (!rec.is_object() || !rec.contains("options")) throw std::runtime_error("no training record");
+    return {rec.at("epochs_done").get<int>(), trainingOptionsFromJson(rec.at("options")).epochs};
+  } catch (const std::exception& e) {
+    throw core::ModelError(checkpoint + ": not a training checkpoint (" + e.what() + ")");
+  }
+}
+
 Trainer Trainer::resume(const std::string& checkpoint, int epochs, const TrainingSceneLoader& load) {
   ReconstructionModel model = ReconstructionModel::load(checkpoint);
   const nlohmann::json& rec = model.training();

@@ -179,6 +179,13 @@ class Trainer {
   /// Continues the run saved in `checkpoint` (written by save()); `epochs` > 0 replaces the
   /// target epoch count. The run ends where an uninterrupted one would.
   static Trainer resume(const std::string& checkpoint, int epochs, const TrainingSceneLoader& load);
+  /// How far the run saved in `checkpoint` got, read without its data, so that resuming a
+  /// finished run costs nothing (its scenes may be gone). Throws core::ModelError as resume().
+  struct SavedProgress {
+    int epochs_done = 0;
+    int epochs = 0;  ///< the run's target
+  };
+  static SavedProgress savedProgress(const std::string& checkpoint);
   Trainer(Trainer&&) noexcept;
   ~Trainer();
 

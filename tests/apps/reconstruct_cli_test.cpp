@@ -61,6 +61,29 @@ TEST_F(ReconstructCli, TrainWritesCheckpointAndLogsWithTheSeed) {
   EXPECT_EQ(readJson(copy + ".log.json")["epochs_done"], 3);
 }
 
+TEST_F(ReconstructCli, ResumingAFinishedRunNeedsNoData) {
+  // A run trained on a copy of the data that is gone afterwards: resuming it as it stands is a
+  // no-op that leaves the checkpoint alone; asking for more epochs needs the data again.
+  const fs::path moved = dir_->path() / "moved-data";
+  fs::copy(data(), moved, fs::copy_options::recursive);
+  const std::string run = (dir_->path() / "finished.pt").string();
+  auto r = cli("train --data " + moved.string() + " --sensors kinect --epochs 1 --iterations 2 --crop 16"
+               " --batch 1 --seed 5 -q --out " + run);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  fs::remove_all(moved);
+  const auto written = fs::last_write_time(run);
+  const auto size = fs::file_size(run);
+  r = cli("train --resume --out " + run);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("already trained (1 of 1 epochs)"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::last_write_time(run), written);
+  EXPECT_EQ(fs::file_size(run), size);
+  r = cli("train --resume --out " + run + " --epochs 2 -q");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("moved-data"), std::string::npos) << r.output;
+  EXPECT_EQ(readJson(run + ".log.json")["epochs_done"], 1);
+}
+
 TEST_F(ReconstructCli, ReconstructWritesLabelsProbabilitiesConfidencesMeshes) {
   const fs::path out = dir_->path() / "rec";
   const auto r = cli("reconstruct --dataset " + scene() + " --model " + model() + " -q --out " + out.string());
