@@ -569,21 +569,31 @@ Trainer::Trainer(const TrainingOptions& options, const TrainingSceneLoader& load
   impl_->makeOptimizer();
 }
 
+namespace {
+
+// The training record of a checkpoint that save() wrote; a model without one is an error.
+const nlohmann::json& trainingRecordOf(const ReconstructionModel& model, const std::string& checkpoint) {
+  const nlohmann::json& rec = model.training();
+  if (!rec.is_object() || !rec.contains("options"))
+    throw core::ModelError(checkpoint + ": not a training checkpoint (no training record)");
+  return rec;
+}
+
+}  // namespace
+
 Trainer::SavedProgress Trainer::savedProgress(const std::string& checkpoint) {
-  const nlohmann::json rec = ReconstructionModel::load(checkpoint).training();
+  const ReconstructionModel model = ReconstructionModel::load(checkpoint);
+  const nlohmann::json& rec = trainingRecordOf(model, checkpoint);
   try {
-    if (!rec.is_object() || !rec.contains("options")) throw std::runtime_error("no training record");
     return {rec.at("epochs_done").get<int>(), trainingOptionsFromJson(rec.at("options")).epochs};
   } catch (const std::exception& e) {
-    throw core::ModelError(checkpoint + ": not a training checkpoint (" + e.what() + ")");
+    throw core::ModelError(checkpoint + ": corrupt training record (" + e.what() + ")");
   }
 }
 
 Trainer Trainer::resume(const std::string& checkpoint, int epochs, const TrainingSceneLoader& load) {
   ReconstructionModel model = ReconstructionModel::load(checkpoint);
-  const nlohmann::json& rec = model.training();
-  if (!rec.is_object() || !rec.contains("options"))
-    throw core::ModelError(checkpoint + ": not a training checkpoint (no training record)");
+  const nlohmann::json& rec = trainingRecordOf(model, checkpoint);
   auto impl = std::make_unique<Impl>();
   try {
     impl->options = trainingOptionsFromJson(rec.at("options"));
