@@ -1,6 +1,7 @@
 #include "fusion/feature_extractor.h"
 
 #include "fusion/internal/block_culling.h"
+#include "fusion/internal/tile_projection.h"
 
 #include <algorithm>
 #include <cmath>
@@ -101,43 +102,38 @@ class FeatureFrame {
                double voxel_size_m, const IntegratorOptions& options);
 
   const core::RigidTransform& cameraFromWorld() const { return T_cw_; }
-  float band() const { return band_; }
-  float minDepth() const { return min_depth_; }
-  float maxDepth() const { return max_depth_; }
+  float band() const { return camera_.band; }
+  float minDepth() const { return camera_.min_depth; }
+  float maxDepth() const { return camera_.max_depth; }
 
   /// Accumulates the features of the voxels [lo, hi) (the layout's coordinates) this frame
-  /// observes: the voxels the integrator updates (band or free space in front of it), stepped
-  /// through exactly as the integrator steps so that both see the same voxels.
+  /// observes: the voxels the integrator updates (band or free space in front of it), found by
+  /// the same projection (internal::forEachTile).
   template <typename Layout>
   void accumulate(const Layout& out, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
 
  private:
-  int w_, h_;
-  const float* depth_;
+  internal::ProjectionFrame camera_;
   bool stereo_;
-  float band_, inv_band_, min_depth_, max_depth_;
-  float fx_, fy_, cx_, cy_, fb_;
+  float inv_band_, fb_;
   core::RigidTransform T_cw_;
-  Eigen::Matrix3f R_;
-  Eigen::Vector3f t_;
   std::vector<float> left_, right_, grad_mean_, grad_std_, left_mean_, left_std_, right_mean_, right_std_;
   std::vector<uint8_t> isolated_;
 };
 
 FeatureFrame::FeatureFrame(const core::Frame& frame, const core::PinholeIntrinsics& K, double stereo_baseline_m,
-                           double voxel_size_m, const IntegratorOptions& options)
-    : w_(K.width), h_(K.height), depth_(frame.depth_m.data()) {
+                           double voxel_size_m, const IntegratorOptions& options) {
   const char* fn = "FeatureExtractor::extract";
-  const int w = w_, h = h_;
+  const int w = K.width, h = K.height;
   if (frame.depth_m.width() != w || frame.depth_m.height() != h)
     throw std::invalid_argument(std::string(fn) + ": depth image size does not match the intrinsics");
   stereo_ = !frame.right_intensity.empty() && !frame.intensity.empty();
   if (stereo_ && !(stereo_baseline_m > 0))
     throw std::invalid_argument(std::string(fn) + ": frame has a right image but the stereo baseline is not positive");
-  band_ = static_cast<float>(options.band_voxels * voxel_size_m);
-  inv_band_ = 1.f / band_;
-  max_depth_ = options.max_depth_m > 0 ? static_cast<float>(options.max_depth_m) : std::numeric_limits<float>::max();
-  min_depth_ = static_cast<float>(std::max(options.min_depth_m, 1e-6));
+  T_cw_ = frame.T_world_camera.inverse();
+  camera_ = internal::projectionFrame(frame, K, T_cw_, voxel_size_m, options);
+  inv_band_ = 1.f / camera_.band;
+  fb_ = static_cast<float>(K.fx * stereo_baseline_m);
 
   // Per-frame images: gradient norm and its 3×3 statistics; 5×5 statistics of both views.
   const size_t npix = static_cast<size_t>(w) * h;
@@ -163,78 +159,60 @@ FeatureFrame::FeatureFrame(const core::Frame& frame, const core::PinholeIntrinsi
     windowStats(left_, w, h, 2, &left_mean_, &left_std_);
     windowStats(right_, w, h, 2, &right_mean_, &right_std_);
   }
-  isolated_ = isolatedPixels(depth_, w, h, min_depth_, max_depth_);
-  T_cw_ = frame.T_world_camera.inverse();
-  R_ = T_cw_.rotation().cast<float>();
-  t_ = T_cw_.translation().cast<float>();
-  fx_ = static_cast<float>(K.fx);
-  fy_ = static_cast<float>(K.fy);
-  cx_ = static_cast<float>(K.cx);
-  cy_ = static_cast<float>(K.cy);
-  fb_ = static_cast<float>(K.fx * stereo_baseline_m);
+  isolated_ = isolatedPixels(camera_.depth, w, h, camera_.min_depth, camera_.max_depth);
 }
 
 template <typename Layout>
 void FeatureFrame::accumulate(const Layout& out, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
-  const int w = w_, h = h_;
-  const float* depth = depth_;
-  const float vs = static_cast<float>((out.center(1, 0, 0) - out.center(0, 0, 0)).x());
-  const Eigen::Vector3f step_x = R_.col(0) * vs, step_y = R_.col(1) * vs, step_z = R_.col(2) * vs;
-  const Eigen::Vector3f p_base = R_ * out.center(lo.x(), lo.y(), lo.z()).template cast<float>() + t_;
-  for (int k = lo.z(); k < hi.z(); ++k)
-    for (int j = lo.y(); j < hi.y(); ++j) {
-      Eigen::Vector3f p = p_base + static_cast<float>(j - lo.y()) * step_y + static_cast<float>(k - lo.z()) * step_z;
-      int64_t idx = out.rowStart(lo.x(), j, k);
-      for (int i = lo.x(); i < hi.x(); ++i, ++idx, p += step_x) {
-        const float z = p.z();
-        if (z < min_depth_) continue;
-        const float inv_z = 1.f / z;
-        const float uf = fx_ * p.x() * inv_z + cx_ + 0.5f, vf = fy_ * p.y() * inv_z + cy_ + 0.5f;
-        if (!(uf >= 0.f && vf >= 0.f && uf < w && vf < h)) continue;
-        const int u = static_cast<int>(uf), v = static_cast<int>(vf);
-        const float D = depth[static_cast<size_t>(v) * w + u];
-        if (!(D >= min_depth_ && D <= max_depth_) || D - z < -band_) continue;
-        // Same voxels as the integrator's updates: band or free space in front of it.
-        float* s = &out.sum[idx * core::kNumFeatures];
-        int n = 0;
-        for (int dv = -1; dv <= 1; ++dv)
-          for (int du = -1; du <= 1; ++du, ++n) {
-            const int x = u + du, y = v + dv;
-            float value = kDepthClamp;
-            if (x >= 0 && y >= 0 && x < w && y < h) {
-              const float d = depth[static_cast<size_t>(y) * w + x];
-              if (d >= min_depth_ && d <= max_depth_)
-                value = std::clamp((d - z) * inv_band_, -kDepthClamp, kDepthClamp);
-            }
-            s[n] += value;
+  const int w = camera_.width, h = camera_.height;
+  const float* depth = camera_.depth;
+  const float min_depth = camera_.min_depth, max_depth = camera_.max_depth;
+  internal::forEachTile(out, camera_, lo, hi, [&](const internal::TileIndex& at, const internal::TileSamples& t) {
+    for (uint64_t m = t.band | t.free; m; m &= m - 1) {
+      const int lane = __builtin_ctzll(m);
+      const int64_t idx = at(lane);
+      const float z = t.z[lane], D = t.depth[lane], uf = t.u[lane];
+      const int u = static_cast<int>(uf), v = static_cast<int>(t.v[lane]);
+      float* s = &out.sum[idx * core::kNumFeatures];
+      int n = 0;
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du, ++n) {
+          const int x = u + du, y = v + dv;
+          float value = kDepthClamp;
+          if (x >= 0 && y >= 0 && x < w && y < h) {
+            const float d = depth[static_cast<size_t>(y) * w + x];
+            if (d >= min_depth && d <= max_depth)
+              value = std::clamp((d - z) * inv_band_, -kDepthClamp, kDepthClamp);
           }
-        const size_t pix = static_cast<size_t>(v) * w + u;
-        s[core::kGradientFeatures.first] += grad_mean_[pix];
-        s[core::kGradientFeatures.first + 1] += grad_std_[pix];
-        s[core::kIsolationFeatures.first] += isolated_[pix];
-        s[core::kMeasuredDepthFeatures.first] += D;
-        if (out.count) ++out.count[idx];
-        if (!stereo_) continue;
-        // The voxel's own disparity gives its matching position in the right image.
-        const int ur = static_cast<int>(std::floor(uf - fb_ / z));
-        if (u < 2 || v < 2 || u >= w - 2 || v >= h - 2 || ur < 2 || ur >= w - 2) continue;
-        const size_t rpix = static_cast<size_t>(v) * w + ur;
-        float ncc = 0.f;  // a flat patch carries no matching evidence
-        const float sl = left_std_[pix], sr = right_std_[rpix];
-        if (sl > 1e-3f && sr > 1e-3f) {
-          float cross = 0.f;
-          for (int dv = -2; dv <= 2; ++dv) {
-            const float* lrow = &left_[static_cast<size_t>(v + dv) * w + u];
-            const float* rrow = &right_[static_cast<size_t>(v + dv) * w + ur];
-            for (int du = -2; du <= 2; ++du) cross += lrow[du] * rrow[du];
-          }
-          ncc = std::clamp((cross / 25.f - left_mean_[pix] * right_mean_[rpix]) / (sl * sr), -1.f, 1.f);
+          s[n] += value;
         }
-        s[core::kNccFeatures.first] += ncc;
-        s[core::kNccFeatures.first + 1] += ncc * ncc;
-        ++out.ncc_count[idx];
+      const size_t pix = static_cast<size_t>(v) * w + u;
+      s[core::kGradientFeatures.first] += grad_mean_[pix];
+      s[core::kGradientFeatures.first + 1] += grad_std_[pix];
+      s[core::kIsolationFeatures.first] += isolated_[pix];
+      s[core::kMeasuredDepthFeatures.first] += D;
+      if (out.count) ++out.count[idx];
+      if (!stereo_) continue;
+      // The voxel's own disparity gives its matching position in the right image.
+      const int ur = static_cast<int>(std::floor(uf - fb_ / z));
+      if (u < 2 || v < 2 || u >= w - 2 || v >= h - 2 || ur < 2 || ur >= w - 2) continue;
+      const size_t rpix = static_cast<size_t>(v) * w + ur;
+      float ncc = 0.f;  // a flat patch carries no matching evidence
+      const float sl = left_std_[pix], sr = right_std_[rpix];
+      if (sl > 1e-3f && sr > 1e-3f) {
+        float cross = 0.f;
+        for (int dv = -2; dv <= 2; ++dv) {
+          const float* lrow = &left_[static_cast<size_t>(v + dv) * w + u];
+          const float* rrow = &right_[static_cast<size_t>(v + dv) * w + ur];
+          for (int du = -2; du <= 2; ++du) cross += lrow[du] * rrow[du];
+        }
+        ncc = std::clamp((cross / 25.f - left_mean_[pix] * right_mean_[rpix]) / (sl * sr), -1.f, 1.f);
       }
+      s[core::kNccFeatures.first] += ncc;
+      s[core::kNccFeatures.first + 1] += ncc * ncc;
+      ++out.ncc_count[idx];
     }
+  });
 }
 
 }  // namespace

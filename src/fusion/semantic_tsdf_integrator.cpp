@@ -2,6 +2,7 @@
 
 #include "core/memory.h"
 #include "fusion/internal/block_culling.h"
+#include "fusion/internal/tile_projection.h"
 
 #include <algorithm>
 #include <cmath>
@@ -18,12 +19,7 @@ namespace {
 enum class LabelSource { kUniform, kOneHot, kProbabilities };
 
 struct FrameView {
-  const float* depth;
-  int width, height;
-  float fx, fy, cx, cy;
-  float min_depth, max_depth;
-  Eigen::Matrix3f R;  // world → camera
-  Eigen::Vector3f t;
+  internal::ProjectionFrame camera;
   const uint16_t* labels;  // kOneHot
   const float* probs;      // kProbabilities, K−1 channels
 };
@@ -86,68 +82,52 @@ inline void carve(const Layout& vol, const BandOptions& o, int64_t idx) {
 template <LabelSource kSource, bool kSemantic, bool kTsdf, typename Layout>
 int64_t integrateBox(const Layout& vol, const FrameView& f, const BandOptions& o,
                      const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
-  const float vs = static_cast<float>((vol.center(1, 0, 0) - vol.center(0, 0, 0)).x());
-  const Eigen::Vector3f step_x = f.R.col(0) * vs;
-  const Eigen::Vector3f step_y = f.R.col(1) * vs;
-  const Eigen::Vector3f step_z = f.R.col(2) * vs;
-  // Camera-frame position of the box's first voxel; rows step from it (no per-row transform).
-  const Eigen::Vector3f p_base = f.R * vol.center(lo.x(), lo.y(), lo.z()).template cast<float>() + f.t;
   const int K = o.K;
   const int free_label = K - 1;
   const float uniform_p = K > 1 ? 1.f / static_cast<float>(K - 1) : 0.f;
   int64_t updated = 0;
-  for (int k = lo.z(); k < hi.z(); ++k) {
-    for (int j = lo.y(); j < hi.y(); ++j) {
-      Eigen::Vector3f p = p_base + static_cast<float>(j - lo.y()) * step_y +
-                          static_cast<float>(k - lo.z()) * step_z;
-      int64_t idx = vol.rowStart(lo.x(), j, k);
-      for (int i = lo.x(); i < hi.x(); ++i, ++idx, p += step_x) {
-        const float z = p.z();
-        if (z < f.min_depth) continue;
-        const float inv_z = 1.f / z;
-        const float uf = f.fx * p.x() * inv_z + f.cx + 0.5f;
-        const float vf = f.fy * p.y() * inv_z + f.cy + 0.5f;
-        if (!(uf >= 0.f && vf >= 0.f && uf < f.width && vf < f.height)) continue;
-        const int pix = static_cast<int>(vf) * f.width + static_cast<int>(uf);
-        const float D = f.depth[pix];
-        if (!(D >= f.min_depth && D <= f.max_depth)) continue;
-        const float sd = D - z;
-        if (sd < -o.band) continue;
-        if (sd <= o.band) {
-          if constexpr (kTsdf) {
-            const float w = vol.weight[idx];
-            vol.tsdf[idx] = (vol.tsdf[idx] * w + sd) / (w + 1.f);
-            vol.weight[idx] = w + 1.f;
+  internal::forEachTile(vol, f.camera, lo, hi, [&](const internal::TileIndex& at, const internal::TileSamples& t) {
+    for (uint64_t m = t.band; m; m &= m - 1) {
+      const int lane = __builtin_ctzll(m);
+      const int64_t idx = at(lane);
+      const float sd = t.sd[lane];
+      if constexpr (kTsdf) {
+        const float w = vol.weight[idx];
+        vol.tsdf[idx] = (vol.tsdf[idx] * w + sd) / (w + 1.f);
+        vol.weight[idx] = w + 1.f;
+      }
+      if constexpr (!Layout::kStoresFree) vol.band[idx] += 1.f;
+      if constexpr (kSemantic) {
+        float* fv = vol.data_term + idx * vol.stride;
+        const float s = sd * o.inv_band;
+        const int pix = t.pix[lane];
+        if constexpr (kSource == LabelSource::kOneHot) {
+          const uint16_t l = f.labels[pix];
+          if (l < free_label) {
+            fv[l] += s;
+          } else {  // pixel without a label: no class preference
+            for (int c = 0; c < free_label; ++c) fv[c] += s * uniform_p;
           }
-          if constexpr (!Layout::kStoresFree) vol.band[idx] += 1.f;
-          if constexpr (kSemantic) {
-            float* fv = vol.data_term + idx * vol.stride;
-            const float s = sd * o.inv_band;
-            if constexpr (kSource == LabelSource::kOneHot) {
-              const uint16_t l = f.labels[pix];
-              if (l < free_label) {
-                fv[l] += s;
-              } else {  // pixel without a label: no class preference
-                for (int c = 0; c < free_label; ++c) fv[c] += s * uniform_p;
-              }
-            } else if constexpr (kSource == LabelSource::kProbabilities) {
-              const float* pp = f.probs + static_cast<int64_t>(pix) * (K - 1);
-              for (int c = 0; c < free_label; ++c) fv[c] += s * pp[c];
-            } else {
-              for (int c = 0; c < free_label; ++c) fv[c] += s * uniform_p;
-            }
-          }
-        } else if constexpr (kSemantic) {
-          if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
-          if constexpr (kTsdf) if (o.carve) carve(vol, o, idx);
+        } else if constexpr (kSource == LabelSource::kProbabilities) {
+          const float* pp = f.probs + static_cast<int64_t>(pix) * (K - 1);
+          for (int c = 0; c < free_label; ++c) fv[c] += s * pp[c];
         } else {
-          continue;  // plain TSDF: free space is not recorded
+          for (int c = 0; c < free_label; ++c) fv[c] += s * uniform_p;
         }
-        if constexpr (kSemantic) ++vol.count[idx];
-        ++updated;
+        ++vol.count[idx];
       }
     }
-  }
+    updated += __builtin_popcountll(t.band);
+    if constexpr (kSemantic) {  // plain TSDF: free space is not recorded
+      for (uint64_t m = t.free; m; m &= m - 1) {
+        const int64_t idx = at(__builtin_ctzll(m));
+        if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
+        if constexpr (kTsdf) if (o.carve) carve(vol, o, idx);
+        ++vol.count[idx];
+      }
+      updated += __builtin_popcountll(t.free);
+    }
+  });
   return updated;
 }
 
@@ -209,7 +189,7 @@ struct PreparedFrame {
 };
 
 PreparedFrame prepareFrame(const char* fn, const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
-                           int K, const IntegratorOptions& options) {
+                           int K, double voxel_size_m, const IntegratorOptions& options) {
   if (frame.depth_m.width() != intrinsics.width || frame.depth_m.height() != intrinsics.height)
     throw std::invalid_argument(std::string(fn) + ": depth image is " +
                                 std::to_string(frame.depth_m.width()) + "x" +
@@ -232,22 +212,9 @@ PreparedFrame prepareFrame(const char* fn, const core::Frame& frame, const core:
     out.source = LabelSource::kOneHot;
   }
   out.T_camera_world = frame.T_world_camera.inverse();
-  const float max_depth = options.max_depth_m > 0 ? static_cast<float>(options.max_depth_m)
-                                                  : std::numeric_limits<float>::max();
-  const float min_depth = static_cast<float>(std::max(options.min_depth_m, 1e-6));
-  out.view = FrameView{frame.depth_m.data(),
-                       frame.depth_m.width(),
-                       frame.depth_m.height(),
-                       static_cast<float>(intrinsics.fx),
-                       static_cast<float>(intrinsics.fy),
-                       static_cast<float>(intrinsics.cx),
-                       static_cast<float>(intrinsics.cy),
-                       min_depth,
-                       max_depth,
-                       out.T_camera_world.rotation().cast<float>(),
-                       out.T_camera_world.translation().cast<float>(),
-                       frame.labels.empty() ? nullptr : frame.labels.data(),
-                       frame.label_probs.empty() ? nullptr : frame.label_probs.data()};
+  out.view.camera = internal::projectionFrame(frame, intrinsics, out.T_camera_world, voxel_size_m, options);
+  out.view.labels = frame.labels.empty() ? nullptr : frame.labels.data();
+  out.view.probs = frame.label_probs.empty() ? nullptr : frame.label_probs.data();
   return out;
 }
 
@@ -267,8 +234,8 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   if (options_.carve_free_space && semantic && tsdf)
     throw std::invalid_argument(std::string(fn) + ": carving free space into the TSDF needs voxel blocks "
                                 "(MultiSensorFuser); set IntegratorOptions::carve_free_space = false for dense volumes");
-  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, options_);
   const float band = static_cast<float>(bandMetres(grid.voxel_size_m));
+  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, grid.voxel_size_m, options_);
   const BandOptions o{K, band, 1.f / band, options_.free_space_cost, options_.carve_free_space};
   const DenseLayout vol{&grid,
                         semantic ? semantic->data_term.data() : nullptr,
@@ -280,7 +247,7 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   const BoxFn<DenseLayout> box_fn = selectBoxFn<DenseLayout>(p.source, semantic != nullptr, tsdf != nullptr);
 
   const internal::BlockCuller culler(grid, frame.depth_m, intrinsics, p.T_camera_world, band,
-                                     p.view.min_depth, p.view.max_depth, /*need_free=*/semantic != nullptr);
+                                     p.view.camera.min_depth, p.view.camera.max_depth, /*need_free=*/semantic != nullptr);
   const int64_t num_blocks = culler.numBlocks();
   int64_t processed = 0, visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 8) reduction(+ : processed, visited, updated)
@@ -297,15 +264,15 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
                                              core::BlockVolume* volume, const VoxelBox* crop) const {
   const char* fn = "SemanticTsdfIntegrator::allocate";
   if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
-  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, volume->numLabels(), options_);
   const core::VoxelLattice& lattice = volume->lattice();
   const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
+  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, volume->numLabels(), lattice.voxel_size_m, options_);
   FrameBlocks out;
   out.first_new = volume->numBlocks();
 
   const core::Grid lgrid = internal::latticeGrid(lattice);
   out.culler = std::make_shared<const internal::BlockCuller>(lgrid, frame.depth_m, intrinsics, p.T_camera_world, band,
-                                                             p.view.min_depth, p.view.max_depth, /*need_free=*/true);
+                                                             p.view.camera.min_depth, p.view.camera.max_depth, /*need_free=*/true);
   const internal::BlockCuller& culler = *out.culler;
   // The frustum up to the farthest valid depth (plus the band), as a box of lattice voxels.
   const float far = culler.farthestDepth();
@@ -313,7 +280,7 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
   const core::RigidTransform& T_wc = frame.T_world_camera;
   Eigen::Vector3d pmin = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), pmax = -pmin;
   for (int c = 0; c < 8; ++c) {
-    const double z = (c & 4) ? far + band : p.view.min_depth;
+    const double z = (c & 4) ? far + band : p.view.camera.min_depth;
     const double u = (c & 1) ? intrinsics.width : 0, v = (c & 2) ? intrinsics.height : 0;
     const Eigen::Vector3d pc((u - 0.5 - intrinsics.cx) / intrinsics.fx * z, (v - 0.5 - intrinsics.cy) / intrinsics.fy * z, z);
     const Eigen::Vector3d pw = T_wc * pc;
@@ -395,9 +362,9 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, con
   const char* fn = "SemanticTsdfIntegrator::integrate";
   if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
   const int K = volume->numLabels();
-  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, options_);
   const core::VoxelLattice& lattice = volume->lattice();
   const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
+  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, lattice.voxel_size_m, options_);
   const BandOptions o{K, band, 1.f / band, options_.free_space_cost, options_.carve_free_space};
   const BoxFn<BlockLayout> box_fn = selectBoxFn<BlockLayout>(p.source, true, true);
   if (!blocks.culler && !blocks.slots.empty())

@@ -450,38 +450,58 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
     uint32_t crc = 0;
     int error = Z_OK;
   };
+  // An entry that views the same bytes as an earlier one (the fused data term of a single
+  // sensor is that sensor's own) is deflated once and stored twice.
+  std::vector<size_t> source(files.size());
+  for (size_t f = 0; f < files.size(); ++f) {
+    source[f] = f;
+    for (size_t g = 0; g < f; ++g)
+      if (source[g] == g && files[g].data == files[f].data && files[g].size == files[f].size &&
+          files[g].preamble == files[f].preamble) {
+        source[f] = g;
+        break;
+      }
+  }
   // Piece offsets count from the start of the array's bytes; the preamble is piece "−1".
   constexpr size_t kPreamble = std::numeric_limits<size_t>::max();
   std::vector<Piece> pieces;
   for (size_t f = 0; f < files.size(); ++f) {
+    if (source[f] != f) continue;
     const size_t n = files[f].size;
     pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}});
     for (size_t off = 0; off < n; off += kDeflatePiece)
       pieces.push_back({f, off, std::min(kDeflatePiece, n - off), off + kDeflatePiece >= n, {}});
   }
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t p = 0; p < int64_t(pieces.size()); ++p) {
-    Piece& piece = pieces[size_t(p)];
-    const NpyEntry& file = files[piece.file];
-    const auto* in = piece.offset == kPreamble ? reinterpret_cast<const Bytef*>(file.preamble.data())
-                                               : file.data + piece.offset;
-    piece.crc = uint32_t(crc32(0L, in, uInt(piece.size)));
-    z_stream z{};
-    piece.error = deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
-    if (piece.error != Z_OK) continue;
-    // deflateBound covers Z_FINISH; a sync flush adds at most 6 bytes. Output left pending (no
-    // room) would show as avail_out == 0 and is treated as a failure below.
-    piece.out.resize(deflateBound(&z, uLong(piece.size)) + 16);
-    z.next_in = const_cast<Bytef*>(in);
-    z.avail_in = uInt(piece.size);
-    z.next_out = piece.out.data();
-    z.avail_out = uInt(piece.out.size());
-    const int flush = piece.last ? Z_FINISH : Z_SYNC_FLUSH;
-    const int rc = deflate(&z, flush);
-    if (rc != (piece.last ? Z_STREAM_END : Z_OK) || z.avail_in != 0 || z.avail_out == 0)
-      piece.error = rc == Z_OK || rc == Z_STREAM_END ? Z_BUF_ERROR : rc;
-    piece.out.resize(piece.out.size() - z.avail_out);
-    deflateEnd(&z);
+#pragma omp parallel
+  {
+    // Each piece deflates into this thread's buffer and keeps only its compressed bytes: a
+    // deflateBound-sized buffer per piece would fault in a fresh page for every input byte.
+    std::vector<uint8_t> scratch;
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t p = 0; p < int64_t(pieces.size()); ++p) {
+      Piece& piece = pieces[size_t(p)];
+      const NpyEntry& file = files[piece.file];
+      const auto* in = piece.offset == kPreamble ? reinterpret_cast<const Bytef*>(file.preamble.data())
+                                                 : file.data + piece.offset;
+      piece.crc = uint32_t(crc32(0L, in, uInt(piece.size)));
+      z_stream z{};
+      piece.error = deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
+      if (piece.error != Z_OK) continue;
+      // deflateBound covers Z_FINISH; a sync flush adds at most 6 bytes. Output left pending (no
+      // room) would show as avail_out == 0 and is treated as a failure below.
+      const size_t bound = deflateBound(&z, uLong(piece.size)) + 16;
+      if (scratch.size() < bound) scratch.resize(bound);
+      z.next_in = const_cast<Bytef*>(in);
+      z.avail_in = uInt(piece.size);
+      z.next_out = scratch.data();
+      z.avail_out = uInt(bound);
+      const int flush = piece.last ? Z_FINISH : Z_SYNC_FLUSH;
+      const int rc = deflate(&z, flush);
+      if (rc != (piece.last ? Z_STREAM_END : Z_OK) || z.avail_in != 0 || z.avail_out == 0)
+        piece.error = rc == Z_OK || rc == Z_STREAM_END ? Z_BUF_ERROR : rc;
+      piece.out.assign(scratch.begin(), scratch.begin() + (bound - z.avail_out));
+      deflateEnd(&z);
+    }
   }
   std::vector<DeflatedEntry> entries(files.size());
   for (size_t f = 0; f < files.size(); ++f) {
@@ -497,6 +517,11 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
     e.data.insert(e.data.end(), piece.out.begin(), piece.out.end());
     std::vector<uint8_t>().swap(piece.out);
   }
+  for (size_t f = 0; f < files.size(); ++f)
+    if (source[f] != f) {
+      entries[f].crc = entries[source[f]].crc;
+      entries[f].data = entries[source[f]].data;
+    }
   return entries;
 }
 

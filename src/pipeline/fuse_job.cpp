@@ -29,7 +29,12 @@ void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser
   w.addView("data_term", data_term, K);
   for (size_t s = 0; s < fuser.numSensors(); ++s) {
     const std::string prefix = "sensor_" + fuser.sensorName(s) + "_";
-    w.add(prefix + "data_term", fuser.semantic(s).normalisedDataTerm(), K);
+    // With one sensor the standard data term is that sensor's normalised one, bit for bit
+    // (fusion::uniformDataTerm): the same bytes, which the writer deflates once.
+    if (fuser.numSensors() == 1)
+      w.addView(prefix + "data_term", data_term, K);
+    else
+      w.add(prefix + "data_term", fuser.semantic(s).normalisedDataTerm(), K);
     w.addView(prefix + "count", fuser.semantic(s).count);
     w.addView(prefix + "tsdf", fuser.tsdf(s).tsdf);
     w.addView(prefix + "weight", fuser.tsdf(s).weight);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 namespace semfuse::fusion {
 namespace {
 
@@ -27,6 +29,21 @@ TEST(Labelling, UniformDataTermAveragesObservingSensorsOnly) {
   EXPECT_FLOAT_EQ(f[3], -0.25f);  // (0 − 0.5) / 2
   EXPECT_FLOAT_EQ(f[4], 0.f);     // voxel 2 unobserved
   EXPECT_EQ(observedMask({&a, &b}), (std::vector<uint8_t>{1, 1, 0}));
+}
+
+TEST(Labelling, OneSensorsUniformDataTermIsItsNormalisedDataTermBitForBit) {
+  // `fuse` writes one array for both when there is one sensor, so they must agree exactly.
+  const core::Grid g = lineGrid(5);
+  core::SemanticVolume a(g, 3);
+  const uint32_t counts[] = {0, 1, 3, 7, 1000};
+  for (int v = 0; v < 5; ++v) {
+    a.count[v] = counts[v];
+    for (int l = 0; l < 3; ++l) a.data_term[v * 3 + l] = v == 0 ? 0.f : 0.1f * float(l + 1) - 0.37f * float(v) + 1e-3f;
+  }
+  const std::vector<float> fused = uniformDataTerm({&a});
+  const std::vector<float> own = a.normalisedDataTerm();
+  ASSERT_EQ(fused.size(), own.size());
+  EXPECT_EQ(0, std::memcmp(fused.data(), own.data(), own.size() * sizeof(float)));
 }
 
 TEST(Labelling, ArgminPicksEvidenceAndFreeWithoutIt) {

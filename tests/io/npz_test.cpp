@@ -218,6 +218,31 @@ TEST(Npz, LargeEntriesDeflatedInParallelPiecesAreOneValidStream) {
   EXPECT_EQ(arrays.at("small").as<float>(), (std::vector<float>{1.5f, -2.f}));
 }
 
+TEST(Npz, EntriesViewingTheSameBytesEachReadBackWithTheirOwnHeaderAndCrc) {
+  // The writer deflates bytes shared by several entries once (same data, size and header).
+  // zipEntries reads every entry to its end, where libzip checks its CRC.
+  test::TempDir tmp;
+  std::vector<float> shared(3'000'000);  // 12 MB: three pieces
+  for (size_t i = 0; i < shared.size(); ++i) shared[i] = (i / 777) % 5 == 0 ? 0.f : std::cos(0.002f * float(i));
+  std::vector<float> copy = shared;
+  NpzWriter w;
+  w.addView("a", {int64_t(shared.size())}, shared);
+  w.addView("b", {int64_t(shared.size())}, shared);
+  w.addView("c", {1000, 3000}, shared);  // same bytes, another shape: its own entry
+  w.addView("d", {int64_t(copy.size())}, copy);  // equal values elsewhere in memory
+  w.write((tmp / "views.npz").string());
+  const auto raw = zipEntries((tmp / "views.npz").string());
+  ASSERT_EQ(raw.size(), 4u);
+  EXPECT_EQ(raw.at("a.npy"), raw.at("b.npy"));
+  EXPECT_EQ(raw.at("a.npy"), raw.at("d.npy"));
+  const auto arrays = readNpz((tmp / "views.npz").string());
+  EXPECT_EQ(arrays.at("a").as<float>(), shared);
+  EXPECT_EQ(arrays.at("b").as<float>(), shared);
+  EXPECT_EQ(arrays.at("c").as<float>(), shared);
+  EXPECT_EQ(arrays.at("c").shape, (std::vector<int64_t>{1000, 3000}));
+  EXPECT_EQ(arrays.at("d").as<float>(), shared);
+}
+
 TEST(Npz, OutputIsReproducible) {
   test::TempDir tmp;
   NpzWriter w;

@@ -1,0 +1,159 @@
+#pragma once
+/// @file The per-voxel projection every fusion pass shares: which voxels of a box one depth
+/// frame updates (within the band, or free space in front of it) and where they project, 4³
+/// voxels at a time. The integrator and the feature extractor both step through it, so they
+/// see exactly the same voxels.
+
+#include "core/camera.h"
+#include "core/frame.h"
+#include "core/pose.h"
+#include "fusion/semantic_tsdf_integrator.h"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+
+namespace semfuse::fusion::internal {
+
+/// The camera and depth image as the projection reads them.
+struct ProjectionFrame {
+  const float* depth = nullptr;
+  int width = 0, height = 0;
+  float fx = 0, fy = 0, cx = 0, cy = 0;
+  float min_depth = 0, max_depth = 0;  ///< valid depth range, metres
+  float band = 0;                       ///< δ, metres
+  Eigen::Matrix3f R = Eigen::Matrix3f::Identity();  ///< world → camera
+  Eigen::Vector3f t = Eigen::Vector3f::Zero();
+};
+
+/// The projection of `frame` (its depth image already checked to be K's size) for voxels of
+/// `voxel_size_m`, with the depth limits and band of `options`.
+inline ProjectionFrame projectionFrame(const core::Frame& frame, const core::PinholeIntrinsics& K,
+                                       const core::RigidTransform& T_camera_world, double voxel_size_m,
+                                       const IntegratorOptions& options) {
+  ProjectionFrame f;
+  f.depth = frame.depth_m.data();
+  f.width = frame.depth_m.width();
+  f.height = frame.depth_m.height();
+  f.fx = static_cast<float>(K.fx);
+  f.fy = static_cast<float>(K.fy);
+  f.cx = static_cast<float>(K.cx);
+  f.cy = static_cast<float>(K.cy);
+  f.min_depth = static_cast<float>(std::max(options.min_depth_m, 1e-6));
+  f.max_depth = options.max_depth_m > 0 ? static_cast<float>(options.max_depth_m) : std::numeric_limits<float>::max();
+  f.band = static_cast<float>(options.band_voxels * voxel_size_m);
+  f.R = T_camera_world.rotation().cast<float>();
+  f.t = T_camera_world.translation().cast<float>();
+  return f;
+}
+
+/// One 4³ tile of a box, projected. Lane v is voxel (v & 3, (v >> 2) & 3, v >> 4) of the tile.
+struct TileSamples {
+  static constexpr int kSide = 4;
+  static constexpr int kLanes = kSide * kSide * kSide;
+  uint64_t band = 0;  ///< lanes with |D − z| ≤ δ
+  uint64_t free = 0;  ///< lanes with D − z > δ: free space in front of the surface
+  // Valid for the lanes in `band` or `free`:
+  alignas(64) float z[kLanes];      ///< the voxel's depth in the camera
+  alignas(64) float depth[kLanes];  ///< D, the measured depth at its pixel
+  alignas(64) float sd[kLanes];     ///< D − z
+  alignas(64) float u[kLanes];      ///< its image position + 0.5 (pixel = floor)
+  alignas(64) float v[kLanes];
+  alignas(64) int32_t pix[kLanes];  ///< its pixel, row-major
+};
+
+/// Projects the voxels of a tile (n ≤ 4 per axis) whose first voxel is at camera position p0.
+/// Every lane is computed without branches, so that the loops vectorise and the depth reads of
+/// all 64 voxels are in flight at once (a scalar loop stalls on each in turn).
+inline void projectTile(const ProjectionFrame& f, const Eigen::Vector3f& p0, const Eigen::Vector3f& step_x,
+                        const Eigen::Vector3f& step_y, const Eigen::Vector3f& step_z, const Eigen::Vector3i& n,
+                        TileSamples* t) {
+  // Locals, not f's members: the compiler cannot otherwise prove that the stores below leave
+  // them unchanged.
+  const float fx = f.fx, fy = f.fy, cx = f.cx + 0.5f, cy = f.cy + 0.5f;
+  const float width = static_cast<float>(f.width), height = static_cast<float>(f.height);
+  const int stride = f.width;
+  const float min_depth = f.min_depth, max_depth = f.max_depth, band = f.band;
+  const float* depth = f.depth;
+  const int nx = n.x(), ny = n.y(), nz = n.z();
+  alignas(64) uint8_t in_image[TileSamples::kLanes];
+  // Three loops, not one: in one, GCC turns the depth read into a masked gather, which it
+  // cannot vectorise.
+#pragma omp simd
+  for (int l = 0; l < TileSamples::kLanes; ++l) {
+    const int i = l & 3, j = (l >> 2) & 3, k = l >> 4;
+    const float fi = static_cast<float>(i), fj = static_cast<float>(j), fk = static_cast<float>(k);
+    const float x = p0.x() + fi * step_x.x() + fj * step_y.x() + fk * step_z.x();
+    const float y = p0.y() + fi * step_x.y() + fj * step_y.y() + fk * step_z.y();
+    const float z = p0.z() + fi * step_x.z() + fj * step_y.z() + fk * step_z.z();
+    const float inv_z = 1.f / z;
+    const float uf = fx * x * inv_z + cx;
+    const float vf = fy * y * inv_z + cy;
+    // `&`, not `&&`: short-circuit evaluation is control flow, which stops the vectoriser.
+    const bool inside = (i < nx) & (j < ny) & (k < nz) & (z >= min_depth) & (uf >= 0.f) & (vf >= 0.f) &
+                        (uf < width) & (vf < height);
+    // Outside the image the lane reads pixel 0 (clamped first: converting an out-of-range float
+    // is undefined) and is dropped below.
+    const float uc = inside ? uf : 0.f, vc = inside ? vf : 0.f;
+    t->z[l] = z;
+    t->u[l] = uc;
+    t->v[l] = vc;
+    t->pix[l] = static_cast<int>(vc) * stride + static_cast<int>(uc);
+    in_image[l] = inside;
+  }
+#pragma omp simd
+  for (int l = 0; l < TileSamples::kLanes; ++l) t->depth[l] = depth[t->pix[l]];
+  alignas(64) uint8_t kind[TileSamples::kLanes];  // 0: not updated, 1: band, 2: free
+#pragma omp simd
+  for (int l = 0; l < TileSamples::kLanes; ++l) {
+    const float D = t->depth[l];
+    const float sd = D - t->z[l];
+    const bool updated = in_image[l] & (D >= min_depth) & (D <= max_depth) & (sd >= -band);
+    t->sd[l] = sd;
+    kind[l] = static_cast<uint8_t>(updated ? (sd <= band ? 1 : 2) : 0);
+  }
+  uint64_t band_mask = 0, free_mask = 0;
+  for (int l = 0; l < TileSamples::kLanes; ++l) {
+    band_mask |= uint64_t(kind[l] == 1) << l;
+    free_mask |= uint64_t(kind[l] == 2) << l;
+  }
+  t->band = band_mask;
+  t->free = free_mask;
+}
+
+/// Where a tile's lanes are stored: the layout's index of lane v.
+struct TileIndex {
+  int64_t first, row, slice;
+  int64_t operator()(int lane) const { return first + (lane & 3) + ((lane >> 2) & 3) * row + (lane >> 4) * slice; }
+};
+
+/// Calls visit(index, samples) for each 4³ tile of the box [lo, hi) (the layout's voxel
+/// coordinates; `vol` gives voxel centres, center(i, j, k), and storage, rowStart(i, j, k)).
+template <typename Layout, typename Visit>
+void forEachTile(const Layout& vol, const ProjectionFrame& f, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                 Visit&& visit) {
+  constexpr int kSide = TileSamples::kSide;
+  const float vs = static_cast<float>((vol.center(1, 0, 0) - vol.center(0, 0, 0)).x());
+  const Eigen::Vector3f step_x = f.R.col(0) * vs;
+  const Eigen::Vector3f step_y = f.R.col(1) * vs;
+  const Eigen::Vector3f step_z = f.R.col(2) * vs;
+  // Camera-frame position of the box's first voxel; tiles step from it (no per-voxel transform).
+  const Eigen::Vector3f p_base = f.R * vol.center(lo.x(), lo.y(), lo.z()).template cast<float>() + f.t;
+  const int64_t origin = vol.rowStart(lo.x(), lo.y(), lo.z());
+  const int64_t row = vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - origin;
+  const int64_t slice = vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - origin;
+  TileSamples t;
+  for (int k = lo.z(); k < hi.z(); k += kSide)
+    for (int j = lo.y(); j < hi.y(); j += kSide)
+      for (int i = lo.x(); i < hi.x(); i += kSide) {
+        const Eigen::Vector3i n(std::min(kSide, hi.x() - i), std::min(kSide, hi.y() - j), std::min(kSide, hi.z() - k));
+        const Eigen::Vector3f p0 = p_base + static_cast<float>(i - lo.x()) * step_x +
+                                   static_cast<float>(j - lo.y()) * step_y + static_cast<float>(k - lo.z()) * step_z;
+        projectTile(f, p0, step_x, step_y, step_z, n, &t);
+        if (t.band | t.free) visit(TileIndex{vol.rowStart(i, j, k), row, slice}, t);
+      }
+}
+
+}  // namespace semfuse::fusion::internal
