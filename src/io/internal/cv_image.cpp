@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -9,6 +10,7 @@
 #include "core/error.h"
 #include "core/atomic_file.h"
 #include "io/internal/files.h"
+#include "io/internal/grey_png.h"
 
 namespace semfuse::io::internal {
 
@@ -55,9 +57,13 @@ void checkImageSize(const cv::Mat& m, int expected_width, int expected_height,
 
 cv::Mat readMat(const std::string& path) {
   requireFile(path);
-  cv::Mat m;
+  std::ifstream in(path, std::ios::binary);
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in && !in.eof()) throw core::IoError(path, "cannot read file");
+  cv::Mat m = decodeGreyPng(bytes.data(), bytes.size());
+  if (!m.empty()) return m;
   try {
-    m = cv::imread(path, cv::IMREAD_UNCHANGED);
+    if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
     throw core::IoError(path, "cannot decode image: " + e.msg);
   }
@@ -68,7 +74,8 @@ cv::Mat readMat(const std::string& path) {
 
 cv::Mat decodeMat(const std::vector<uint8_t>& bytes, const std::string& path,
                   const std::string& what) {
-  cv::Mat m;
+  cv::Mat m = decodeGreyPng(bytes.data(), bytes.size());
+  if (!m.empty()) return m;
   try {
     if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {

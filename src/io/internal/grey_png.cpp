@@ -1,0 +1,127 @@
+#include "io/internal/grey_png.h"
+
+#include <libdeflate.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+namespace semfuse::io::internal {
+
+namespace {
+
+// The PNG specification (ISO/IEC 15948, W3C PNG 2nd edition): §5 datastream and chunk layout,
+// §11.2.2 IHDR, §9 filtering.
+constexpr uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+constexpr uint32_t kMaxSide = 1u << 15;  // far beyond any depth camera; keeps sizes small
+
+uint32_t bigEndian32(const uint8_t* p) {
+  return (uint32_t(p[0]) << 24) | (uint32_t(p[1]) << 16) | (uint32_t(p[2]) << 8) | uint32_t(p[3]);
+}
+
+struct DecompressorDeleter {
+  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+/// One decompressor per thread: frames are decoded on several threads at once.
+libdeflate_decompressor* threadDecompressor() {
+  thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> d(libdeflate_alloc_decompressor());
+  return d.get();
+}
+
+/// Reverses one row's filter (§9.2) in place: `row` holds the filtered bytes, `prev` the
+/// previous row's reconstructed bytes (zeros for the first row); bpp bytes per pixel.
+bool unfilterRow(int filter, uint8_t* row, const uint8_t* prev, size_t n, size_t bpp) {
+  switch (filter) {
+    case 0:  // None
+      return true;
+    case 1:  // Sub
+      for (size_t x = bpp; x < n; ++x) row[x] = uint8_t(row[x] + row[x - bpp]);
+      return true;
+    case 2:  // Up
+      for (size_t x = 0; x < n; ++x) row[x] = uint8_t(row[x] + prev[x]);
+      return true;
+    case 3:  // Average
+      for (size_t x = 0; x < bpp; ++x) row[x] = uint8_t(row[x] + (prev[x] >> 1));
+      for (size_t x = bpp; x < n; ++x) row[x] = uint8_t(row[x] + ((unsigned(row[x - bpp]) + prev[x]) >> 1));
+      return true;
+    case 4:  // Paeth
+      for (size_t x = 0; x < bpp; ++x) row[x] = uint8_t(row[x] + prev[x]);  // a = c = 0: picks b
+      for (size_t x = bpp; x < n; ++x) {
+        const int a = row[x - bpp], b = prev[x], c = prev[x - bpp];
+        const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+        row[x] = uint8_t(row[x] + (pa <= pb && pa <= pc ? a : pb <= pc ? b : c));
+      }
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
+cv::Mat decodeGreyPng(const uint8_t* data, size_t size) {
+  if (size < 8 + 25 || std::memcmp(data, kSignature, 8) != 0) return {};
+  uint32_t width = 0, height = 0;
+  int bit_depth = 0;
+  std::vector<uint8_t> compressed;
+  bool header = false, end = false;
+  for (size_t at = 8; at + 12 <= size && !end;) {
+    const uint32_t length = bigEndian32(data + at);
+    if (length > size - at - 12) return {};  // truncated
+    const uint8_t* type = data + at + 4;
+    const uint8_t* body = data + at + 8;
+    const bool critical = (type[0] & 0x20) == 0;
+    if (critical && bigEndian32(body + length) != uint32_t(libdeflate_crc32(0, type, length + 4))) return {};
+    if (std::memcmp(type, "IHDR", 4) == 0) {
+      if (header || length != 13) return {};
+      width = bigEndian32(body);
+      height = bigEndian32(body + 4);
+      bit_depth = body[8];
+      // Grey (colour type 0), deflate, adaptive filtering, not interlaced.
+      if (body[9] != 0 || body[10] != 0 || body[11] != 0 || body[12] != 0) return {};
+      if ((bit_depth != 8 && bit_depth != 16) || width == 0 || height == 0 || width > kMaxSide || height > kMaxSide)
+        return {};
+      header = true;
+    } else if (!header) {
+      return {};  // IHDR must come first
+    } else if (std::memcmp(type, "IDAT", 4) == 0) {
+      compressed.insert(compressed.end(), body, body + length);
+    } else if (std::memcmp(type, "IEND", 4) == 0) {
+      end = true;
+    } else if (critical || std::memcmp(type, "tRNS", 4) == 0) {
+      return {};  // a palette or an unknown critical chunk; transparency makes OpenCV add alpha
+    }
+    at += 12 + size_t(length);
+  }
+  if (!end || compressed.empty()) return {};
+
+  const size_t bpp = size_t(bit_depth / 8);
+  const size_t stride = size_t(width) * bpp;
+  std::vector<uint8_t> raw(size_t(height) * (stride + 1));
+  size_t produced = 0;
+  if (libdeflate_zlib_decompress(threadDecompressor(), compressed.data(), compressed.size(), raw.data(), raw.size(),
+                                 &produced) != LIBDEFLATE_SUCCESS ||
+      produced != raw.size())
+    return {};
+
+  cv::Mat out(int(height), int(width), bit_depth == 8 ? CV_8UC1 : CV_16UC1);
+  const std::vector<uint8_t> zeros(stride, 0);
+  const uint8_t* prev = zeros.data();
+  for (uint32_t y = 0; y < height; ++y) {
+    uint8_t* row = raw.data() + size_t(y) * (stride + 1);
+    if (!unfilterRow(row[0], row + 1, prev, stride, bpp)) return {};
+    prev = row + 1;
+    if (bit_depth == 8) {
+      std::memcpy(out.ptr<uint8_t>(int(y)), row + 1, stride);
+    } else {  // PNG samples are big-endian
+      uint16_t* dst = out.ptr<uint16_t>(int(y));
+      const uint8_t* src = row + 1;
+      for (uint32_t x = 0; x < width; ++x) dst[x] = uint16_t((src[2 * x] << 8) | src[2 * x + 1]);
+    }
+  }
+  return out;
+}
+
+}  // namespace semfuse::io::internal
