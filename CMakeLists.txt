@@ -94,6 +94,7 @@ include(CMakePackageConfigHelpers)
 install(TARGETS ${semfuse_modules} EXPORT semfuseTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS semfuse RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS semfuse-cli RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/semfuse)
 install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/semfuse FILES_MATCHING PATTERN "*.h")
 set(semfuse_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/semfuse)
 install(EXPORT semfuseTargets NAMESPACE semfuse:: DESTINATION ${semfuse_cmake_dir})
