@@ -1,8 +1,9 @@
 #pragma once
 /// @file The one kind of PNG every depth and label image is — a single grey channel of 8 or 16
-/// bits, not interlaced — decoded with libdeflate's whole-buffer inflate, which takes 0.3–0.6× the
-/// time of the zlib stream that OpenCV's libpng uses. Frame decoding is most of what fusion of a
-/// long sequence costs (docs/benchmarks.md). Every other image goes through OpenCV.
+/// bits, not interlaced — decoded with libdeflate's whole-buffer inflate: 0.35–0.56× the time
+/// OpenCV (libpng on zlib's stream inflate) takes for a 640×480 label or depth frame. Decoding
+/// the frames was a third of what fusing a long sequence cost (docs/benchmarks.md). Every other
+/// image goes through OpenCV.
 
 #include <cstddef>
 #include <cstdint>
