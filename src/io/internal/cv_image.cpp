@@ -55,34 +55,36 @@ void checkImageSize(const cv::Mat& m, int expected_width, int expected_height,
                                   std::to_string(expected_height));
 }
 
+namespace {
+
+/// The grey-PNG fast path, else OpenCV; errors name `path`, after `prefix`, with `why_empty`
+/// when OpenCV returns nothing.
+cv::Mat decodeBytes(const std::vector<uint8_t>& bytes, const std::string& path, const std::string& prefix,
+                    const char* why_empty) {
+  cv::Mat m = decodeGreyPng(bytes.data(), bytes.size());
+  if (!m.empty()) return m;
+  try {
+    if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw core::IoError(path, prefix + "cannot decode image: " + e.msg);
+  }
+  if (m.empty()) throw core::IoError(path, prefix + "cannot decode image " + why_empty);
+  return m;
+}
+
+}  // namespace
+
 cv::Mat readMat(const std::string& path) {
   requireFile(path);
   std::ifstream in(path, std::ios::binary);
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!in && !in.eof()) throw core::IoError(path, "cannot read file");
-  cv::Mat m = decodeGreyPng(bytes.data(), bytes.size());
-  if (!m.empty()) return m;
-  try {
-    if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw core::IoError(path, "cannot decode image: " + e.msg);
-  }
-  if (m.empty())
-    throw core::IoError(path, "cannot decode image (unreadable, corrupt or not a PNG/JPEG)");
-  return m;
+  return decodeBytes(bytes, path, "", "(unreadable, corrupt or not a PNG/JPEG)");
 }
 
 cv::Mat decodeMat(const std::vector<uint8_t>& bytes, const std::string& path,
                   const std::string& what) {
-  cv::Mat m = decodeGreyPng(bytes.data(), bytes.size());
-  if (!m.empty()) return m;
-  try {
-    if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw core::IoError(path, what + ": cannot decode image: " + e.msg);
-  }
-  if (m.empty()) throw core::IoError(path, what + ": cannot decode image (corrupt data)");
-  return m;
+  return decodeBytes(bytes, path, what + ": ", "(corrupt data)");
 }
 
 bool isValidDepthScale(double scale) {
