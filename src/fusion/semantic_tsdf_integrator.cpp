@@ -204,11 +204,13 @@ PreparedFrame prepareFrame(const char* fn, const core::Frame& frame, const core:
                                   " channels, expected K-1 = " + std::to_string(K - 1));
     out.source = LabelSource::kProbabilities;
   } else if (K > 0 && !frame.labels.empty()) {
-    for (uint16_t l : frame.labels.storage())
-      if (l != core::kNoLabel && l >= K - 1)
-        throw std::invalid_argument(std::string(fn) + ": label image holds class " +
-                                    std::to_string(l) + " but the dataset has only " +
-                                    std::to_string(K - 1) + " classes");
+    // A branch-free maximum (it vectorises; an early exit would not): this runs on the
+    // integration's serial path, twice per frame.
+    uint16_t largest = 0;
+    for (uint16_t l : frame.labels.storage()) largest = std::max<uint16_t>(largest, l == core::kNoLabel ? 0 : l);
+    if (largest >= K - 1)
+      throw std::invalid_argument(std::string(fn) + ": label image holds class " + std::to_string(largest) +
+                                  " but the dataset has only " + std::to_string(K - 1) + " classes");
     out.source = LabelSource::kOneHot;
   }
   out.T_camera_world = frame.T_world_camera.inverse();
