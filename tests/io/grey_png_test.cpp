@@ -118,14 +118,18 @@ struct HandPng {
 };
 
 TEST(GreyPng, EveryFilterTypeAt8And16BitsDecodesAsOpenCvDoes) {
+  // Widths around the 16-byte steps of the vectorised filters, at both sample sizes.
+  for (int width : {7, 8, 16, 23, 69})
   for (int bits : {8, 16})
     for (int filter : {0, 1, 2, 3, 4}) {
       HandPng h;
+      h.width = width;
       h.bit_depth = bits;
       h.filters = {filter};
       const std::vector<uint8_t> png = h.encode();
       const cv::Mat mine = decodeGreyPng(png.data(), png.size());
-      const std::string what = std::to_string(bits) + "-bit, filter " + std::to_string(filter);
+      const std::string what = std::to_string(width) + " wide, " + std::to_string(bits) + "-bit, filter " +
+                               std::to_string(filter);
       expectSameImage(mine, openCv(png), what);
       // And the samples themselves, not only agreement with OpenCV.
       for (int y = 0; y < h.height; ++y)

@@ -2,6 +2,11 @@
 
 #include <libdeflate.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -30,6 +35,33 @@ libdeflate_decompressor* threadDecompressor() {
   return d.get();
 }
 
+/// Reverses the Sub filter: a running sum (mod 256) of every bpp-th byte. For one- and
+/// two-byte pixels — every grey PNG — 16 bytes at a time: a prefix sum inside the vector by
+/// shifted adds, plus the previous vector's last pixel. The byte loop was bound by its chain
+/// of dependent additions (each byte waits for the one bpp before it).
+void unfilterSub(uint8_t* row, size_t n, size_t bpp) {
+  size_t x = bpp;
+#if defined(__SSE2__)
+  if (bpp == 1 || bpp == 2) {
+    __m128i carry = _mm_setzero_si128();  // the last reconstructed pixel, in every lane
+    for (x = 0; x + 16 <= n; x += 16) {
+      __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x));
+      if (bpp == 1) v = _mm_add_epi8(v, _mm_slli_si128(v, 1));
+      v = _mm_add_epi8(v, _mm_slli_si128(v, 2));
+      v = _mm_add_epi8(v, _mm_slli_si128(v, 4));
+      v = _mm_add_epi8(v, _mm_slli_si128(v, 8));
+      v = _mm_add_epi8(v, carry);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(row + x), v);
+      uint16_t last;
+      std::memcpy(&last, row + x + 14, 2);
+      carry = bpp == 1 ? _mm_set1_epi8(static_cast<char>(row[x + 15])) : _mm_set1_epi16(static_cast<int16_t>(last));
+    }
+    x = std::max(x, bpp);
+  }
+#endif
+  for (; x < n; ++x) row[x] = uint8_t(row[x] + row[x - bpp]);
+}
+
 /// Reverses one row's filter (§9.2) in place: `row` holds the filtered bytes, `prev` the
 /// previous row's reconstructed bytes (zeros for the first row); bpp bytes per pixel.
 bool unfilterRow(int filter, uint8_t* row, const uint8_t* prev, size_t n, size_t bpp) {
@@ -37,7 +69,7 @@ bool unfilterRow(int filter, uint8_t* row, const uint8_t* prev, size_t n, size_t
     case 0:  // None
       return true;
     case 1:  // Sub
-      for (size_t x = bpp; x < n; ++x) row[x] = uint8_t(row[x] + row[x - bpp]);
+      unfilterSub(row, n, bpp);
       return true;
     case 2:  // Up
       for (size_t x = 0; x < n; ++x) row[x] = uint8_t(row[x] + prev[x]);
