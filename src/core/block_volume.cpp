@@ -51,18 +51,10 @@ void BlockVolume::allocateSurface(int32_t slot) {
   const size_t n = size_t(kBlockVoxels) * (num_labels_ + 2);
   b.surface = zeros<float>(n);
   std::fill_n(b.surface.get(), kBlockVoxels, truncation_m_);
-  ++surface_blocks_;
+  surface_blocks_.n.fetch_add(1);
 }
 
-void BlockVolume::releaseUnused(size_t first, const std::vector<int32_t>& new_surfaces) {
-  for (int32_t s : new_surfaces) {
-    VoxelBlock& b = block(s);
-    const float* band = b.surface.get() + VoxelBlock::kBand;
-    if (std::all_of(band, band + kBlockVoxels, [](float w) { return w == 0.f; })) {
-      b.surface.reset();
-      --surface_blocks_;
-    }
-  }
+void BlockVolume::releaseUnused(size_t first) {
   std::vector<int32_t> keep;
   for (size_t s = first; s < blocks_.size(); ++s) {
     const uint32_t* c = blocks_[s].count.get();
@@ -70,7 +62,8 @@ void BlockVolume::releaseUnused(size_t first, const std::vector<int32_t>& new_su
   }
   for (size_t k = 0; k < keep.size(); ++k)
     if (static_cast<size_t>(keep[k]) != first + k) blocks_[first + k] = std::move(blocks_[keep[k]]);
-  // Dropped blocks were never observed, so none of them holds a surface tier.
+  // Dropped blocks were never observed, so none of them holds a surface tier (integration
+  // attaches one only with a band observation).
   blocks_.resize(index_.compactTail(first, keep));
 }
 
@@ -85,7 +78,7 @@ int64_t BlockVolume::observedVoxels() const {
 }
 
 uint64_t BlockVolume::bytes() const {
-  return blocks_.size() * (countBytes() + (features_ ? featureBytes() : 0)) + surface_blocks_ * surfaceBytes();
+  return blocks_.size() * (countBytes() + (features_ ? featureBytes() : 0)) + numSurfaceBlocks() * surfaceBytes();
 }
 
 template <typename Fn>
@@ -153,10 +146,36 @@ FeatureVolume BlockVolume::features(const Grid& grid) const {
   return out;
 }
 
-std::vector<float> BlockVolume::count(const Grid& grid) const {
-  std::vector<float> out(static_cast<size_t>(grid.numVoxels()), 0.f);
-  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) { out[idx] = static_cast<float>(b.count[local]); });
+std::vector<uint32_t> BlockVolume::count(const Grid& grid) const {
+  std::vector<uint32_t> out(static_cast<size_t>(grid.numVoxels()), 0u);
+  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) { out[idx] = b.count[local]; });
   return out;
+}
+
+void BlockVolume::addMeanDataTerm(const Grid& grid, float* sum, uint8_t* observers) const {
+  const int K = num_labels_;
+  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) {
+    const uint32_t n = b.count[local];
+    if (n == 0) return;
+    // The same float operations as semantic(grid) followed by the dense uniformDataTerm, so
+    // that both give the same bits.
+    const float inv = 1.f / static_cast<float>(n);
+    float* f = sum + idx * K;
+    float band = 0;
+    if (b.surface) {
+      band = b.surface[VoxelBlock::kBand + local];
+      const float* classes = &b.surface[VoxelBlock::kClasses + size_t(local) * (K - 1)];
+      for (int l = 0; l < K - 1; ++l) f[l] += classes[l] * inv;
+    }
+    f[K - 1] += -free_space_cost_ * (static_cast<float>(n) - band) * inv;
+    if (observers) ++observers[idx];
+  });
+}
+
+void BlockVolume::markObserved(const Grid& grid, uint8_t* observed) const {
+  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) {
+    if (b.count[local] > 0) observed[idx] = 1;
+  });
 }
 
 bool BlockVolume::allocatedIn(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {

@@ -7,6 +7,7 @@
 #include "core/tsdf_volume.h"
 #include "core/voxel_blocks.h"
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -47,18 +48,18 @@ class BlockVolume {
 
   const BlockIndex& index() const { return index_; }
   size_t numBlocks() const { return blocks_.size(); }
-  size_t numSurfaceBlocks() const { return surface_blocks_; }
+  size_t numSurfaceBlocks() const { return surface_blocks_.n.load(); }
   VoxelBlock& block(int32_t slot) { return blocks_[static_cast<size_t>(slot)]; }
   const VoxelBlock& block(int32_t slot) const { return blocks_[static_cast<size_t>(slot)]; }
 
   /// The slot of `coords`, allocating the block (count, and features if enabled) when absent.
   int32_t allocate(const Eigen::Vector3i& coords);
-  /// Gives block `slot` its surface tier if it has none.
+  /// Gives block `slot` its surface tier if it has none. Threads may call it at once for
+  /// distinct slots (integration attaches the tier where a band voxel first lands).
   void allocateSurface(int32_t slot);
-  /// Drops the blocks appended since slot `first` whose voxels were never observed, and the
-  /// surface tiers in `new_surfaces` whose weights are all zero: what a frame's conservative
-  /// allocation reserved but did not use.
-  void releaseUnused(size_t first, const std::vector<int32_t>& new_surfaces);
+  /// Drops the blocks appended since slot `first` whose voxels were never observed: what a
+  /// frame's conservative allocation reserved but did not use.
+  void releaseUnused(size_t first);
 
   /// Voxels observed at least once.
   int64_t observedVoxels() const;
@@ -78,8 +79,15 @@ class BlockVolume {
   SemanticVolume semantic(const Grid& grid) const;
   TsdfVolume tsdf(const Grid& grid) const;
   FeatureVolume features(const Grid& grid) const;
-  /// The observation counts alone (what semantic(grid).count holds, as floats).
-  std::vector<float> count(const Grid& grid) const;
+  /// The observation counts alone (what semantic(grid).count holds).
+  std::vector<uint32_t> count(const Grid& grid) const;
+  /// Adds the mean data term f_s / n_s (K values) of every voxel of `grid` this sensor
+  /// observed to `sum` (numVoxels × K) and 1 to its entry of `observers` (numVoxels; may be
+  /// null): the per-sensor step of the standard fusion, read from the blocks without the dense
+  /// copy of the sums that semantic(grid) makes (for a room, hundreds of MB of fresh pages).
+  void addMeanDataTerm(const Grid& grid, float* sum, uint8_t* observers) const;
+  /// Sets the entries of `observed` (numVoxels) of the voxels of `grid` this sensor observed to 1.
+  void markObserved(const Grid& grid, uint8_t* observed) const;
   /// Whether an allocated block overlaps the lattice voxel box [lo, hi) (every allocated block
   /// holds an observed voxel, releaseUnused).
   bool allocatedIn(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
@@ -96,7 +104,17 @@ class BlockVolume {
   bool features_ = false;
   BlockIndex index_;
   std::vector<VoxelBlock> blocks_;
-  size_t surface_blocks_ = 0;
+  /// A counter that threads may increment at once; copies take its value.
+  struct SharedCount {
+    std::atomic<size_t> n{0};
+    SharedCount() = default;
+    SharedCount(const SharedCount& o) noexcept : n(o.n.load()) {}
+    SharedCount& operator=(const SharedCount& o) noexcept {
+      n.store(o.n.load());
+      return *this;
+    }
+  };
+  SharedCount surface_blocks_;
 };
 
 }  // namespace semfuse::core

@@ -1,16 +1,17 @@
 #include "fusion/fused_scene_tiles.h"
 
 #include "core/error.h"
+#include "fusion/labelling.h"
 
 namespace semfuse::fusion {
 
 core::SensorVolumes sensorVolumes(const std::string& name, const core::BlockVolume& blocks, const core::Grid& box) {
   core::SensorVolumes v;
   v.name = name;
+  v.data_term = uniformDataTerm({&blocks}, box);
   {
-    const core::SemanticVolume semantic = blocks.semantic(box);
-    v.data_term = semantic.normalisedDataTerm();
-    v.count.assign(semantic.count.begin(), semantic.count.end());
+    const std::vector<uint32_t> count = blocks.count(box);
+    v.count.assign(count.begin(), count.end());
   }
   if (blocks.hasFeatures()) {
     const core::FeatureVolume features = blocks.features(box);
@@ -52,7 +53,8 @@ bool FusedSceneTiles::observedIn(const Eigen::Vector3i& lo, const Eigen::Vector3
 std::vector<float> FusedSceneTiles::count(size_t s) const {
   const int index = fuser_index_.at(s);
   if (index < 0) return std::vector<float>(static_cast<size_t>(grid().numVoxels()), 0.f);
-  return fuser_->blocks(static_cast<size_t>(index)).count(grid());
+  const std::vector<uint32_t> n = fuser_->blocks(static_cast<size_t>(index)).count(grid());
+  return {n.begin(), n.end()};
 }
 
 core::SensorVolumes FusedSceneTiles::cutSensor(size_t s, const core::Grid& box, const Eigen::Vector3i& /*lo*/,

@@ -37,6 +37,31 @@ std::vector<float> uniformDataTerm(const std::vector<const core::SemanticVolume*
   return out;
 }
 
+std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid,
+                                   std::vector<uint8_t>* observed) {
+  if (sensors.empty()) throw std::invalid_argument("uniformDataTerm: no sensors");
+  if (sensors.size() > 255) throw std::invalid_argument("uniformDataTerm: more than 255 sensors");
+  const int K = sensors[0]->numLabels();
+  for (const auto* s : sensors)
+    if (s->numLabels() != K) throw std::invalid_argument("uniformDataTerm: sensors differ in label count");
+  const int64_t n = grid.numVoxels();
+  std::vector<float> out(static_cast<size_t>(n) * K, 0.f);
+  std::vector<uint8_t> observers(static_cast<size_t>(n), 0);
+  for (const auto* s : sensors) s->addMeanDataTerm(grid, out.data(), observers.data());
+  if (sensors.size() > 1) {
+#pragma omp parallel for schedule(static)
+    for (int64_t v = 0; v < n; ++v)
+      if (observers[v] > 1)
+        for (int l = 0; l < K; ++l) out[v * K + l] /= static_cast<float>(observers[v]);
+  }
+  if (observed) {
+#pragma omp parallel for schedule(static)
+    for (int64_t v = 0; v < n; ++v) observers[v] = observers[v] > 0;
+    *observed = std::move(observers);
+  }
+  return out;
+}
+
 std::vector<uint8_t> observedMask(const std::vector<const core::SemanticVolume*>& sensors) {
   checkCompatible(sensors, "observedMask");
   const int64_t n = sensors[0]->grid.numVoxels();

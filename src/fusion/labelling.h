@@ -1,6 +1,7 @@
 #pragma once
 /// @file Combining per-sensor data terms and turning a data term into labels.
 
+#include "core/block_volume.h"
 #include "core/label_volume.h"
 #include "core/semantic_volume.h"
 #include "core/tsdf_volume.h"
@@ -13,6 +14,12 @@ namespace semfuse::fusion {
 /// f_s / max(n_s, 1) of the sensors that observed it (n_s > 0); 0 where none did. Sensors must
 /// share grid and K. Returns numVoxels × K values.
 std::vector<float> uniformDataTerm(const std::vector<const core::SemanticVolume*>& sensors);
+
+/// uniformDataTerm of the sensors' voxel blocks on `grid` (a box of their shared lattice): the
+/// same values as for their dense copies semantic(grid), without making those copies. When
+/// `observed` is given it receives the voxels observed by any sensor (observedMask).
+std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid,
+                                   std::vector<uint8_t>* observed = nullptr);
 
 /// Per voxel, the weight-averaged TSDF of the sensors (weights summed); sensors share the grid.
 core::TsdfVolume weightedTsdf(const std::vector<const core::TsdfVolume*>& sensors);

@@ -67,7 +67,7 @@ IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const core::Fr
   invalidateDense();
   const IntegrationStats stats = integrator_.integrate(frame, intrinsics, &volume, blocks, crop);
   if (features_) extractor_.extract(frame, intrinsics, stereo_baseline_m, &volume, blocks, crop);
-  volume.releaseUnused(blocks.first_new, blocks.new_surfaces);
+  volume.releaseUnused(blocks.first_new);
   ++frames_[sensor_index];
   return stats;
 }
@@ -180,8 +180,7 @@ uint64_t MultiSensorFuser::denseBytes() const {
   return static_cast<uint64_t>(grid().numVoxels()) * (4 * K + 1 + 8 + names_.size() * per_sensor);
 }
 
-void MultiSensorFuser::checkDense(uint64_t bytes_per_voxel, const std::string& what) const {
-  const core::Grid& g = gridLocked();
+void MultiSensorFuser::checkDense(const core::Grid& g, uint64_t bytes_per_voxel, const std::string& what) const {
   core::checkAllocation(static_cast<uint64_t>(g.numVoxels()) * bytes_per_voxel,
                         "the dense " + what + " of " + g.describe() +
                             " (the fused blocks hold " + core::formatBytes(blockBytes()) +
@@ -192,7 +191,7 @@ const core::SemanticVolume& MultiSensorFuser::semantic(size_t s) const {
   std::lock_guard<std::mutex> lock(dense_mutex_);
   auto& v = semantic_.at(s);
   if (!v) {
-    checkDense(uint64_t(num_labels_ + 1) * 4, "semantic volume of sensor '" + names_[s] + "'");
+    checkDense(gridLocked(), uint64_t(num_labels_ + 1) * 4, "semantic volume of sensor '" + names_[s] + "'");
     v = blocks_[s].semantic(gridLocked());
   }
   return *v;
@@ -202,7 +201,7 @@ const core::TsdfVolume& MultiSensorFuser::tsdf(size_t s) const {
   std::lock_guard<std::mutex> lock(dense_mutex_);
   auto& v = tsdf_.at(s);
   if (!v) {
-    checkDense(8, "TSDF of sensor '" + names_[s] + "'");
+    checkDense(gridLocked(), 8, "TSDF of sensor '" + names_[s] + "'");
     v = blocks_[s].tsdf(gridLocked());
   }
   return *v;
@@ -212,23 +211,36 @@ const core::FeatureVolume& MultiSensorFuser::features(size_t s) const {
   std::lock_guard<std::mutex> lock(dense_mutex_);
   auto& v = feature_volumes_.at(s);
   if (!v) {
-    checkDense(uint64_t(core::kNumFeatures + 2) * 4, "features of sensor '" + names_.at(s) + "'");
+    checkDense(gridLocked(), uint64_t(core::kNumFeatures + 2) * 4, "features of sensor '" + names_.at(s) + "'");
     v = blocks_[s].features(gridLocked());
   }
   return *v;
 }
 
-std::vector<const core::SemanticVolume*> MultiSensorFuser::semanticPtrs() const {
-  std::vector<const core::SemanticVolume*> ptrs;
-  for (size_t s = 0; s < names_.size(); ++s) ptrs.push_back(&semantic(s));
+std::vector<const core::BlockVolume*> MultiSensorFuser::blockPtrs() const {
+  std::vector<const core::BlockVolume*> ptrs;
+  for (const auto& b : blocks_) ptrs.push_back(&b);
   return ptrs;
 }
 
 std::vector<float> MultiSensorFuser::standardDataTerm() const {
-  return uniformDataTerm(semanticPtrs());
+  const core::Grid& g = grid();
+  checkDense(g, uint64_t(num_labels_) * 4 + 1, "standard data term");
+  return uniformDataTerm(blockPtrs(), g);
 }
 
-std::vector<uint8_t> MultiSensorFuser::observed() const { return observedMask(semanticPtrs()); }
+std::vector<float> MultiSensorFuser::sensorDataTerm(size_t s) const {
+  const core::Grid& g = grid();
+  checkDense(g, uint64_t(num_labels_) * 4 + 1, "data term of sensor '" + names_.at(s) + "'");
+  return uniformDataTerm({&blocks_[s]}, g);
+}
+
+std::vector<uint8_t> MultiSensorFuser::observed() const {
+  const core::Grid& g = grid();
+  std::vector<uint8_t> mask(static_cast<size_t>(g.numVoxels()), 0);
+  for (const auto& b : blocks_) b.markObserved(g, mask.data());
+  return mask;
+}
 
 core::TsdfVolume MultiSensorFuser::fusedTsdf() const {
   std::vector<const core::TsdfVolume*> volumes;
@@ -238,18 +250,10 @@ core::TsdfVolume MultiSensorFuser::fusedTsdf() const {
 
 std::pair<core::TsdfVolume, std::vector<float>> MultiSensorFuser::fusedBox(const core::Grid& box) const {
   std::vector<core::TsdfVolume> tsdfs;
-  std::vector<core::SemanticVolume> semantics;
-  for (const auto& b : blocks_) {
-    tsdfs.push_back(b.tsdf(box));
-    semantics.push_back(b.semantic(box));
-  }
+  for (const auto& b : blocks_) tsdfs.push_back(b.tsdf(box));
   std::vector<const core::TsdfVolume*> t;
-  std::vector<const core::SemanticVolume*> s;
-  for (size_t i = 0; i < blocks_.size(); ++i) {
-    t.push_back(&tsdfs[i]);
-    s.push_back(&semantics[i]);
-  }
-  return {weightedTsdf(t), uniformDataTerm(s)};
+  for (const auto& v : tsdfs) t.push_back(&v);
+  return {weightedTsdf(t), uniformDataTerm(blockPtrs(), box)};
 }
 
 std::vector<Eigen::Vector3i> MultiSensorFuser::surfaceChunks(int chunk_blocks) const {

@@ -81,8 +81,11 @@ class MultiSensorFuser {
   const SemanticTsdfIntegrator& integrator() const { return integrator_; }
   int64_t framesIntegrated(size_t s) const { return frames_.at(s); }
 
-  /// Uniform mean of the sensors' normalised data terms (see uniformDataTerm).
+  /// Uniform mean of the sensors' normalised data terms (see uniformDataTerm), cut from the
+  /// blocks (uncached; no dense copy of semantic(s) is made).
   std::vector<float> standardDataTerm() const;
+  /// Sensor `s`'s normalised data term f_s / max(n_s, 1) on grid(), cut from its blocks.
+  std::vector<float> sensorDataTerm(size_t s) const;
   /// Voxels observed by any sensor.
   std::vector<uint8_t> observed() const;
   /// Weight-averaged TSDF over all sensors.
@@ -97,11 +100,13 @@ class MultiSensorFuser {
   core::LabelVolume inputLabels(const std::vector<float>& standard_data_term) const;
 
  private:
-  std::vector<const core::SemanticVolume*> semanticPtrs() const;
+  std::vector<const core::BlockVolume*> blockPtrs() const;
   /// Forgets the dense copies (after an integration).
   void invalidateDense();
   const core::Grid& gridLocked() const;
-  void checkDense(uint64_t bytes_per_voxel, const std::string& what) const;
+  /// Throws std::invalid_argument (naming the grid and the memory) when `bytes_per_voxel` of
+  /// `g` do not fit in memory.
+  void checkDense(const core::Grid& g, uint64_t bytes_per_voxel, const std::string& what) const;
 
   core::VoxelLattice lattice_;
   std::optional<core::Grid> crop_grid_;

@@ -27,6 +27,7 @@ struct FrameView {
 /// Where a dense grid keeps a voxel's values: index i + nx·(j + ny·k), all K channels stored.
 struct DenseLayout {
   static constexpr bool kStoresFree = true;
+  static constexpr bool kAttachesSurface = false;
   const core::Grid* grid;
   float* data_term;  // null for plain TSDF
   uint32_t* count;
@@ -39,24 +40,54 @@ struct DenseLayout {
   int64_t rowStart(int i, int j, int k) const { return grid->index(i, j, k); }
 };
 
+/// A block being integrated, for attaching its surface tier when the frame's first band voxel
+/// lands in it (most blocks the culling lets through near a surface get none: allocating the
+/// tier up front for them cost more than the integration). The free-space lanes seen before
+/// that are kept, so that carving them once the tier exists gives the same result as a tier
+/// present from the start. A block is at most 8 tiles of 4³.
+struct SurfaceTarget {
+  core::BlockVolume* volume;
+  int32_t slot;
+  int pending = 0;
+  internal::TileIndex at[8] = {};
+  uint64_t free[8] = {};
+};
+
 /// Where a voxel block keeps them (core::VoxelBlock): block-local index, the free channel
 /// derived from count and weight rather than stored.
 struct BlockLayout {
   static constexpr bool kStoresFree = false;
+  static constexpr bool kAttachesSurface = true;
   const core::VoxelLattice* lattice;
   Eigen::Vector3i first;  // lattice voxel of the block's local (0, 0, 0)
-  float* data_term;  // the K − 1 class sums; null when the band cannot reach the block
+  // The surface tier: null until the block has one.
+  float* data_term;  // the K − 1 class sums
   uint32_t* count;
   float* tsdf;
   float* weight;
   float* band;  // band observations, from which the free channel is derived
   int stride;  // K − 1
+  SurfaceTarget* target;
 
   Eigen::Vector3d center(int i, int j, int k) const { return lattice->voxelCenter({i, j, k}); }
   int64_t rowStart(int i, int j, int k) const {
     return core::blockVoxelIndex(i - first.x(), j - first.y(), k - first.z());
   }
 };
+
+BlockLayout blockLayout(const core::VoxelLattice& lattice, const Eigen::Vector3i& first, const core::VoxelBlock& b,
+                        int K, SurfaceTarget* target) {
+  float* surface = b.surface.get();
+  return {&lattice,
+          first,
+          surface ? surface + core::VoxelBlock::kClasses : nullptr,
+          b.count.get(),
+          surface ? surface + core::VoxelBlock::kTsdf : nullptr,
+          surface ? surface + core::VoxelBlock::kWeight : nullptr,
+          surface ? surface + core::VoxelBlock::kBand : nullptr,
+          K - 1,
+          target};
+}
 
 struct BandOptions {
   int K;
@@ -70,23 +101,69 @@ struct BandOptions {
 /// takes the truncated +δ into its TSDF average.
 template <typename Layout>
 inline void carve(const Layout& vol, const BandOptions& o, int64_t idx) {
-  if (!vol.weight) return;  // a block the band never reached: no TSDF kept there
   const float w = vol.weight[idx];
   vol.tsdf[idx] = (vol.tsdf[idx] * w + o.band) / (w + 1.f);
   vol.weight[idx] = w + 1.f;
+}
+
+/// Free-space lanes `free` of the tile at `at`: carved where the block has a surface tier,
+/// else remembered until it gets one (SurfaceTarget).
+template <typename Layout>
+inline void carveFree(const Layout& vol, const BandOptions& o, const internal::TileIndex& at, uint64_t free) {
+  if (!o.carve) return;
+  if constexpr (Layout::kAttachesSurface) {
+    if (!vol.tsdf) {
+      SurfaceTarget& t = *vol.target;
+      t.at[t.pending] = at;
+      t.free[t.pending++] = free;
+      return;
+    }
+  }
+  if (!vol.tsdf) return;  // plain semantic fusion: no TSDF to carve
+  for (uint64_t m = free; m; m &= m - 1) carve(vol, o, at(__builtin_ctzll(m)));
+}
+
+/// Counts one observation for each lane in `lanes`, by rows of four lanes (contiguous in every
+/// layout): most tiles are free space with every lane set, and the per-lane loop spent its time
+/// on the bit scan and index arithmetic, not on the additions.
+template <typename Layout>
+inline void countLanes(const Layout& vol, const internal::TileIndex& at, uint64_t lanes) {
+  for (int r = 0; r < 16; ++r) {
+    const uint32_t row = static_cast<uint32_t>(lanes >> (4 * r)) & 0xFu;
+    if (!row) continue;
+    uint32_t* c = vol.count + at.first + (r & 3) * at.row + (r >> 2) * at.slice;
+    if (row == 0xFu) {
+      for (int i = 0; i < 4; ++i) ++c[i];
+    } else {
+      for (uint32_t m = row; m; m &= m - 1) ++c[__builtin_ctz(m)];
+    }
+  }
+}
+
+/// Gives the block of `vol` its surface tier and carves the free-space lanes seen before.
+inline void attachSurface(BlockLayout* vol, const BandOptions& o) {
+  SurfaceTarget& t = *vol->target;
+  t.volume->allocateSurface(t.slot);
+  *vol = blockLayout(*vol->lattice, vol->first, t.volume->block(t.slot), o.K, &t);
+  for (int p = 0; p < t.pending; ++p)
+    for (uint64_t m = t.free[p]; m; m &= m - 1) carve(*vol, o, t.at[p](__builtin_ctzll(m)));
+  t.pending = 0;
 }
 
 /// Updates the voxels [lo, hi) (in the layout's voxel coordinates) for one frame. Templated on
 /// the label source, on which outputs are present and on the storage so that the per-voxel
 /// branches disappear from the inner loop.
 template <LabelSource kSource, bool kSemantic, bool kTsdf, typename Layout>
-int64_t integrateBox(const Layout& vol, const FrameView& f, const BandOptions& o,
+int64_t integrateBox(const Layout& layout, const FrameView& f, const BandOptions& o,
                      const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
   const int K = o.K;
   const int free_label = K - 1;
   const float uniform_p = K > 1 ? 1.f / static_cast<float>(K - 1) : 0.f;
   int64_t updated = 0;
+  Layout vol = layout;  // a block's pointers change when its surface tier is attached
   internal::forEachTile(vol, f.camera, lo, hi, [&](const internal::TileIndex& at, const internal::TileSamples& t) {
+    if constexpr (Layout::kAttachesSurface)
+      if (t.band && !vol.tsdf) attachSurface(&vol, o);
     for (uint64_t m = t.band; m; m &= m - 1) {
       const int lane = __builtin_ctzll(m);
       const int64_t idx = at(lane);
@@ -114,17 +191,15 @@ int64_t integrateBox(const Layout& vol, const FrameView& f, const BandOptions& o
         } else {
           for (int c = 0; c < free_label; ++c) fv[c] += s * uniform_p;
         }
-        ++vol.count[idx];
       }
     }
     updated += __builtin_popcountll(t.band);
     if constexpr (kSemantic) {  // plain TSDF: free space is not recorded
-      for (uint64_t m = t.free; m; m &= m - 1) {
-        const int64_t idx = at(__builtin_ctzll(m));
-        if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
-        if constexpr (kTsdf) if (o.carve) carve(vol, o, idx);
-        ++vol.count[idx];
-      }
+      if constexpr (Layout::kStoresFree)
+        for (uint64_t m = t.free; m; m &= m - 1)
+          vol.data_term[at(__builtin_ctzll(m)) * vol.stride + free_label] -= o.free_cost;
+      countLanes(vol, at, t.band | t.free);
+      if constexpr (kTsdf) carveFree(vol, o, at, t.free);
       updated += __builtin_popcountll(t.free);
     }
   });
@@ -141,10 +216,26 @@ int64_t integrateFreeBox(const Layout& vol, const BandOptions& o, const Eigen::V
       const int64_t row = vol.rowStart(lo.x(), j, k);
       for (int64_t idx = row; idx < row + (hi.x() - lo.x()); ++idx) {
         if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
-        if (o.carve && vol.tsdf) carve(vol, o, idx);
         ++vol.count[idx];
       }
     }
+  if constexpr (Layout::kAttachesSurface) {
+    // The box is one 4³ sub-block of the block (BlockCuller::visitSubBlocks), hence one tile.
+    const Eigen::Vector3i n = hi - lo;
+    uint64_t lanes = 0;
+    for (int l = 0; l < internal::TileSamples::kLanes; ++l)
+      lanes |= uint64_t((l & 3) < n.x() && ((l >> 2) & 3) < n.y() && (l >> 4) < n.z()) << l;
+    const int64_t first = vol.rowStart(lo.x(), lo.y(), lo.z());
+    carveFree(vol, o, internal::TileIndex{first, vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - first,
+                                          vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - first},
+              lanes);
+  } else if (o.carve && vol.tsdf) {
+    for (int k = lo.z(); k < hi.z(); ++k)
+      for (int j = lo.y(); j < hi.y(); ++j) {
+        const int64_t row = vol.rowStart(lo.x(), j, k);
+        for (int64_t idx = row; idx < row + (hi.x() - lo.x()); ++idx) carve(vol, o, idx);
+      }
+  }
   return int64_t(hi.x() - lo.x()) * (hi.y() - lo.y()) * (hi.z() - lo.z());
 }
 
@@ -204,10 +295,15 @@ PreparedFrame prepareFrame(const char* fn, const core::Frame& frame, const core:
                                   " channels, expected K-1 = " + std::to_string(K - 1));
     out.source = LabelSource::kProbabilities;
   } else if (K > 0 && !frame.labels.empty()) {
-    // A branch-free maximum (it vectorises; an early exit would not): this runs on the
+    // The maximum of label + 1, in which kNoLabel wraps to 0: a plain unsigned maximum, which
+    // vectorises (a select on kNoLabel did not, nor would an early exit). This runs on the
     // integration's serial path, twice per frame.
-    uint16_t largest = 0;
-    for (uint16_t l : frame.labels.storage()) largest = std::max<uint16_t>(largest, l == core::kNoLabel ? 0 : l);
+    static_assert(core::kNoLabel == 0xFFFF, "kNoLabel + 1 must wrap to 0");
+    const uint16_t* l = frame.labels.data();
+    const size_t n = frame.labels.storage().size();
+    uint16_t top = 0;
+    for (size_t i = 0; i < n; ++i) top = std::max(top, static_cast<uint16_t>(l[i] + 1));
+    const int largest = top == 0 ? 0 : top - 1;
     if (largest >= K - 1)
       throw std::invalid_argument(std::string(fn) + ": label image holds class " + std::to_string(largest) +
                                   " but the dataset has only " + std::to_string(K - 1) + " classes");
@@ -347,14 +443,7 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
     core::checkAllocation(new_bytes, "the voxel blocks of the next frame (" + std::to_string(volume->numBlocks()) +
                                          " blocks, " + core::formatBytes(volume->bytes()) + " held)");
   for (const auto& list : found)
-    for (const Candidate& c : list) {
-      const int32_t slot = volume->allocate(c.block);
-      if (c.band && !volume->block(slot).surface) {
-        volume->allocateSurface(slot);
-        out.new_surfaces.push_back(slot);
-      }
-      out.slots.push_back(slot);
-    }
+    for (const Candidate& c : list) out.slots.push_back(volume->allocate(c.block));
   return out;
 }
 
@@ -377,23 +466,17 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, con
   int64_t visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 4) reduction(+ : visited, updated)
   for (int64_t i = 0; i < n; ++i) {
-    core::VoxelBlock& b = volume->block(blocks.slots[static_cast<size_t>(i)]);
-    const Eigen::Vector3i first = volume->index().coords(blocks.slots[static_cast<size_t>(i)]) * core::kBlockSide;
+    const int32_t slot = blocks.slots[static_cast<size_t>(i)];
+    const core::VoxelBlock& b = volume->block(slot);
+    const Eigen::Vector3i first = volume->index().coords(slot) * core::kBlockSide;
     Eigen::Vector3i lo = first, hi = (first.array() + core::kBlockSide).matrix();
     if (crop) {
       lo = lo.cwiseMax(crop->lo);
       hi = hi.cwiseMin(crop->hi);
     }
-    float* surface = b.surface.get();
-    const BlockLayout vol{&lattice,
-                          first,
-                          surface ? surface + core::VoxelBlock::kClasses : nullptr,
-                          b.count.get(),
-                          surface ? surface + core::VoxelBlock::kTsdf : nullptr,
-                          surface ? surface + core::VoxelBlock::kWeight : nullptr,
-                          surface ? surface + core::VoxelBlock::kBand : nullptr,
-                          K - 1};
+    SurfaceTarget target{volume, slot};
     culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
+      const BlockLayout vol = blockLayout(lattice, first, b, K, &target);
       visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
       updated += all_free ? integrateFreeBox(vol, o, slo, shi) : box_fn(vol, p.view, o, slo, shi);
     });

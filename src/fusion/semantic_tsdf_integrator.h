@@ -45,7 +45,6 @@ class BlockCuller;
 struct FrameBlocks {
   std::vector<int32_t> slots;  ///< every block to visit, allocated
   size_t first_new = 0;        ///< slots from here on were allocated for this frame
-  std::vector<int32_t> new_surfaces;  ///< blocks given their surface tier for this frame
   /// The frame's culling test, built once for allocation, integration and features.
   std::shared_ptr<const internal::BlockCuller> culler;
 };
@@ -81,13 +80,14 @@ class SemanticTsdfIntegrator {
                              core::SemanticVolume* semantic, core::TsdfVolume* tsdf) const;
 
   /// Sparse fusion, step 1: allocates in `volume` every block the frame may update (band or
-  /// free space, by the same conservative culling), with its surface tier where the band may
-  /// reach it; nothing outside `crop` when given. Throws std::invalid_argument naming the
-  /// memory held when the new blocks do not fit in the available memory.
+  /// free space, by the same conservative culling); nothing outside `crop` when given. Throws
+  /// std::invalid_argument naming the memory held when the new blocks (with surface tiers
+  /// wherever the band may reach) might not fit in the available memory.
   FrameBlocks allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
                        core::BlockVolume* volume, const VoxelBox* crop = nullptr) const;
-  /// Step 2: the same updates as the dense integrate(), into the blocks `blocks` (then
-  /// BlockVolume::releaseUnused drops what the frame did not touch).
+  /// Step 2: the same updates as the dense integrate(), into the blocks `blocks`, giving a
+  /// block its surface tier when a band voxel first lands in it (then
+  /// BlockVolume::releaseUnused drops the blocks the frame did not touch).
   IntegrationStats integrate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
                              core::BlockVolume* volume, const FrameBlocks& blocks,
                              const VoxelBox* crop = nullptr) const;

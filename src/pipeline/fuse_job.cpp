@@ -34,8 +34,8 @@ void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser
     if (fuser.numSensors() == 1)
       w.addView(prefix + "data_term", data_term, K);
     else
-      w.add(prefix + "data_term", fuser.semantic(s).normalisedDataTerm(), K);
-    w.addView(prefix + "count", fuser.semantic(s).count);
+      w.add(prefix + "data_term", fuser.sensorDataTerm(s), K);
+    w.add(prefix + "count", fuser.blocks(s).count(fuser.grid()));
     w.addView(prefix + "tsdf", fuser.tsdf(s).tsdf);
     w.addView(prefix + "weight", fuser.tsdf(s).weight);
     if (fuser.featuresEnabled()) w.add(prefix + "features", fuser.features(s).features(), core::kNumFeatures);

@@ -1,5 +1,6 @@
 // Sparse fusion into voxel blocks against the dense integrator: the same numbers, on any box.
 #include "fusion/feature_extractor.h"
+#include "fusion/labelling.h"
 #include "fusion/semantic_tsdf_integrator.h"
 
 #include "common/synthetic.h"
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 
 namespace semfuse::fusion {
@@ -64,7 +66,7 @@ void fuseBlocks(const std::vector<core::Frame>& frames, const core::PinholeIntri
     const FrameBlocks blocks = integrator.allocate(f, K, volume, crop);
     integrator.integrate(f, K, volume, blocks, crop);
     if (volume->hasFeatures()) extractor.extract(f, K, 0, volume, blocks, crop);
-    volume->releaseUnused(blocks.first_new, blocks.new_surfaces);
+    volume->releaseUnused(blocks.first_new);
   }
 }
 
@@ -153,6 +155,46 @@ TEST(BlockFusion, ResultIsIndependentOfThreadCount) {
   EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
   EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
   EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+}
+
+// `fuse` and `reconstruct` combine the sensors straight from their blocks; the dense copies are
+// the reference. Two sensors with different views, so that voxels seen by one, by both and by
+// neither occur, on a box reaching beyond every block.
+TEST(BlockFusion, StandardDataTermFromBlocksIsTheDenseOneBitForBit) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::VoxelLattice lattice{{0.013, -0.007, 0.002}, 0.02};
+  const auto frames = boxViews(K, 6);
+  core::BlockVolume a(lattice, kLabels, 0.04f, 0.5f), b(lattice, kLabels, 0.04f, 0.5f);
+  fuseBlocks({frames.begin(), frames.begin() + 4}, K, &a);
+  fuseBlocks({frames.begin() + 3, frames.end()}, K, &b);
+  Eigen::Vector3i lo, hi;
+  ASSERT_TRUE(a.bounds(&lo, &hi));
+  const core::Grid box = lattice.box(lo - Eigen::Vector3i::Constant(5), hi + Eigen::Vector3i(3, 9, 1));
+  const core::SemanticVolume sa = a.semantic(box), sb = b.semantic(box);
+  std::vector<uint8_t> observed;
+  const std::vector<float> fused = uniformDataTerm({&a, &b}, box, &observed);
+  const std::vector<float> dense = uniformDataTerm({&sa, &sb});
+  ASSERT_EQ(fused.size(), dense.size());
+  EXPECT_EQ(0, std::memcmp(fused.data(), dense.data(), dense.size() * sizeof(float)));
+  EXPECT_EQ(observed, observedMask({&sa, &sb}));
+  const std::vector<float> own = uniformDataTerm({&b}, box), own_dense = uniformDataTerm({&sb});
+  EXPECT_EQ(0, std::memcmp(own.data(), own_dense.data(), own.size() * sizeof(float)));
+  EXPECT_EQ(a.count(box), sa.count);
+  std::vector<uint8_t> marked(static_cast<size_t>(box.numVoxels()), 0);
+  a.markObserved(box, marked.data());
+  b.markObserved(box, marked.data());
+  EXPECT_EQ(marked, observed);
+  // All three kinds of voxel are there.
+  int64_t by_one = 0, by_both = 0, by_none = 0;
+  for (int64_t v = 0; v < box.numVoxels(); ++v) {
+    const int n = (sa.count[v] > 0) + (sb.count[v] > 0);
+    by_one += n == 1;
+    by_both += n == 2;
+    by_none += n == 0;
+  }
+  EXPECT_GT(by_one, 1000);
+  EXPECT_GT(by_both, 1000);
+  EXPECT_GT(by_none, 1000);
 }
 
 // A wall seen at 1 m, then twice at 1.3 m (moved, or a misaligned earlier view): carving free

@@ -1,5 +1,9 @@
 #include "fusion/internal/depth_tiles.h"
 
+#include <algorithm>
+#include <limits>
+#include <vector>
+
 namespace semfuse::fusion::internal {
 
 DepthTiles::DepthTiles(const core::DepthImage& depth, float min_m, float max_m) {
@@ -11,21 +15,42 @@ DepthTiles::DepthTiles(const core::DepthImage& depth, float min_m, float max_m) 
                   std::numeric_limits<float>::infinity());
   base.max.assign(base.min.size(), 0.f);
   base.min_all.assign(base.min.size(), std::numeric_limits<float>::infinity());
-  for (int v = 0; v < h; ++v) {
-    const float* row = depth.row(v);
-    float* mn = &base.min[static_cast<size_t>(v / kTile) * base.tiles_x];
-    float* mx = &base.max[static_cast<size_t>(v / kTile) * base.tiles_x];
-    float* ma = &base.min_all[static_cast<size_t>(v / kTile) * base.tiles_x];
-    for (int u = 0; u < w; ++u) {
-      const float d = row[u];
-      const int t = u / kTile;
-      if (!(d >= min_m && d <= max_m)) {
-        ma[t] = 0.f;
-        continue;
+  // Per band of kTile rows: the column-wise min / max / min-with-invalid-as-0 (vectorised
+  // across the row), then the minimum of each tile's kTile columns. This runs once per frame
+  // on the integration's serial path; a per-pixel update of the tile was its largest cost.
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::vector<float> col_min(static_cast<size_t>(w)), col_max(static_cast<size_t>(w)), col_all(static_cast<size_t>(w));
+  for (int ty = 0; ty < base.tiles_y; ++ty) {
+    std::fill(col_min.begin(), col_min.end(), kInf);
+    std::fill(col_max.begin(), col_max.end(), 0.f);
+    std::fill(col_all.begin(), col_all.end(), kInf);
+    float* cmin = col_min.data();
+    float* cmax = col_max.data();
+    float* call = col_all.data();
+    for (int v = ty * kTile; v < std::min(h, (ty + 1) * kTile); ++v) {
+      const float* row = depth.row(v);
+#pragma omp simd
+      for (int u = 0; u < w; ++u) {
+        const float d = row[u];
+        // `&`, not `&&`, and values rather than std::min's references: both stop the vectoriser.
+        const bool valid = (d >= min_m) & (d <= max_m);  // false for NaN
+        const float lo = valid ? d : kInf, hi = valid ? d : 0.f;
+        cmin[u] = lo < cmin[u] ? lo : cmin[u];
+        cmax[u] = hi > cmax[u] ? hi : cmax[u];
+        call[u] = hi < call[u] ? hi : call[u];
       }
-      mn[t] = std::min(mn[t], d);
-      mx[t] = std::max(mx[t], d);
-      ma[t] = std::min(ma[t], d);
+    }
+    const size_t at = static_cast<size_t>(ty) * base.tiles_x;
+    for (int tx = 0; tx < base.tiles_x; ++tx) {
+      float mn = kInf, mx = 0.f, ma = kInf;
+      for (int u = tx * kTile; u < std::min(w, (tx + 1) * kTile); ++u) {
+        mn = std::min(mn, cmin[u]);
+        mx = std::max(mx, cmax[u]);
+        ma = std::min(ma, call[u]);
+      }
+      base.min[at + tx] = mn;
+      base.max[at + tx] = mx;
+      base.min_all[at + tx] = ma;
     }
   }
   levels_.push_back(std::move(base));
