@@ -4,8 +4,9 @@ project(semfuse VERSION 0.1.0 LANGUAGES CXX)
 # Module dependency direction (no upward includes; src/ is the include root; docs/architecture.md):
 #   core     <- io, fusion, mesh, sim, eval, viz, nn
 #   nn       <- core only (+ LibTorch, privately: the only module that sees it)
-#   pipeline <- every module: dataset -> fusion -> model -> result files, for the verbs
-#   apps/semfuse <- pipeline (and the modules whose types its verbs name).
+#   pipeline <- every module but nn: dataset -> fusion -> result files, for the verbs
+#   learned  <- pipeline and nn: the jobs that run a model (reconstruct, training data)
+#   apps/semfuse <- pipeline, learned (and the modules whose types its verbs name).
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -79,9 +80,13 @@ semfuse_module(viz PUBLIC_DEPS semfuse_core)
 semfuse_module(nn PUBLIC_DEPS semfuse_core nlohmann_json::nlohmann_json
                PRIVATE_DEPS ${TORCH_LIBRARIES})
 semfuse_module(pipeline PUBLIC_DEPS semfuse_core semfuse_io semfuse_fusion semfuse_mesh semfuse_sim
-               semfuse_eval semfuse_viz semfuse_nn)
+               semfuse_eval semfuse_viz)
+# The jobs that run a network: apart from pipeline, so that the verbs without one never load
+# LibTorch (its loading was most of their start-up).
+semfuse_module(learned PUBLIC_DEPS semfuse_pipeline semfuse_nn)
 # Every result records the version that wrote it.
 target_compile_definitions(semfuse_pipeline PRIVATE SEMFUSE_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(semfuse_learned PRIVATE SEMFUSE_VERSION="${PROJECT_VERSION}")
 # The fused primal-dual kernels' square roots vectorise only without errno (their arguments are
 # ≥ 1, so errno could never be set).
 set_source_files_properties(src/nn/internal/fused_primal_dual.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
@@ -94,7 +99,7 @@ include(CMakePackageConfigHelpers)
 install(TARGETS ${semfuse_modules} EXPORT semfuseTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS semfuse RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS semfuse-cli RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/semfuse)
+install(TARGETS semfuse-cli semfuse-cli-torchfree RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/semfuse)
 install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/semfuse FILES_MATCHING PATTERN "*.h")
 set(semfuse_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/semfuse)
 install(EXPORT semfuseTargets NAMESPACE semfuse:: DESTINATION ${semfuse_cmake_dir})

@@ -18,7 +18,7 @@ target_link_libraries(bench_simulate PRIVATE semfuse_core semfuse_io semfuse_sim
 # The reconstruction network: a training step, whole-scene inference and the tile-margin curve,
 # each against a conv3d floor measured in the same run. Includes src/nn/internal (LibTorch).
 add_executable(bench_nn nn_bench.cpp)
-target_link_libraries(bench_nn PRIVATE semfuse_pipeline ${TORCH_LIBRARIES})
+target_link_libraries(bench_nn PRIVATE semfuse_pipeline semfuse_nn ${TORCH_LIBRARIES})
 
 # The C++ side of the Python module's overhead (bench/python_overhead.sh).
 add_executable(bench_fuse_dataset fuse_dataset_bench.cpp)

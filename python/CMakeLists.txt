@@ -7,7 +7,7 @@ set(Python_EXECUTABLE ${Python3_EXECUTABLE})
 find_package(pybind11 2.6 CONFIG REQUIRED)
 
 pybind11_add_module(_semfuse MODULE src/module.cpp)
-target_link_libraries(_semfuse PRIVATE semfuse_pipeline)
+target_link_libraries(_semfuse PRIVATE semfuse_learned)
 target_compile_definitions(_semfuse PRIVATE SEMFUSE_VERSION="${PROJECT_VERSION}")
 set(package_dir ${CMAKE_BINARY_DIR}/python/semfuse)
 set_target_properties(_semfuse PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${package_dir})

@@ -34,6 +34,7 @@ semfuse_module_tests(eval semfuse_eval)
 semfuse_module_tests(sim semfuse_sim ${OpenCV_LIBS})
 semfuse_module_tests(nn semfuse_nn ${TORCH_LIBRARIES})
 semfuse_module_tests(pipeline semfuse_pipeline ${OpenCV_LIBS})
+semfuse_module_tests(learned semfuse_learned ${OpenCV_LIBS})
 # End-to-end tests drive the semfuse binary.
 semfuse_module_tests(apps semfuse_io semfuse_mesh semfuse_eval semfuse_sim)
 if(TARGET apps_tests)

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The module layering of docs/architecture.md, checked on the sources (run by ctest as
 # `layering`): LibTorch headers appear only in src/nn, tests/nn and bench/nn_bench.cpp; src/nn
-# includes no semfuse module but core; core includes no other module; no module includes
-# pipeline (only apps/semfuse and tests do). Prints every violation and fails if there is one.
+# includes no semfuse module but core; core includes no other module; pipeline includes no nn
+# (so that the verbs without a network do not load LibTorch); only learned, apps/semfuse and the
+# tests include pipeline. Prints every violation and fails if there is one.
 set -u
 root="${1:-$(cd "$(dirname "$0")/.." && pwd)}"
 cd "$root" || exit 2
@@ -22,7 +23,8 @@ allowed() {
   case "$1" in
     core) echo "" ;;
     io|fusion|mesh|sim|eval|viz|nn) echo "core" ;;
-    pipeline) echo "core io fusion mesh sim eval viz nn" ;;
+    pipeline) echo "core io fusion mesh sim eval viz" ;;
+    learned) echo "core io fusion mesh sim eval viz nn pipeline" ;;
   esac
 }
 for dir in src/*/; do

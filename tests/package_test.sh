@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The installed package from a clean prefix: `cmake --install` into an empty directory, then a
-# program outside the tree (tests/package) built with find_package(semfuse) and, separately,
+# The installed package from a clean prefix: `cmake --install` into an empty directory, the
+# installed CLI's two tools, then a program outside the tree (tests/package) built with find_package(semfuse) and, separately,
 # with pkg-config; both run (fusion, meshing, loading the shipped model).
 # Usage: tests/package_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
@@ -12,6 +12,13 @@ prefix="$work/prefix"
 cmake --install "$build" --prefix "$prefix" > "$work/install.log"
 test -f "$prefix/lib/cmake/semfuse/semfuseConfig.cmake"
 test -f "$prefix/include/semfuse/fusion/multi_sensor_fuser.h"
+# The installed launcher finds both tools in libexec/semfuse: a network verb (semfuse-cli) and
+# a verb without one (semfuse-cli-torchfree, which must not link LibTorch).
+"$prefix/bin/semfuse" reconstruct --help > "$work/help.txt" && grep -q -- "--model" "$work/help.txt"
+"$prefix/bin/semfuse" fuse --help > "$work/help.txt" && grep -q -- "--voxel-size" "$work/help.txt"
+if ldd "$prefix/libexec/semfuse/semfuse-cli-torchfree" | grep -q libtorch; then
+  echo "package: semfuse-cli-torchfree links LibTorch"; exit 1
+fi
 cmake -S "$src/tests/package" -B "$work/consumer" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
 cmake --build "$work/consumer" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
 "$work/consumer/consumer" "$src/models/kinect.standard.pt"

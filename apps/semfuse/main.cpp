@@ -1,4 +1,5 @@
-// semfuse command-line tool: one subcommand per verb; library errors are caught once here and
+// The command-line tools semfuse-cli (every verb) and semfuse-cli-torchfree (the verbs without
+// a network, tools.h): one subcommand per verb; library errors are caught once here and
 // reported as one line with a non-zero exit.
 #include "commands.h"
 
@@ -43,12 +44,15 @@ int main(int argc, char** argv) {
                "Run 'semfuse <verb> --help' for a verb's options and examples."};
   app.require_subcommand(1);
   app.set_version_flag("--version", SEMFUSE_VERSION);
+  // The torch-free verbs (tools.h) in both tools, the network verbs in semfuse-cli only.
   semfuse::cli::registerFuseCommand(app);
   semfuse::cli::registerRenderCommand(app);
   semfuse::cli::registerEvalCommand(app);
   semfuse::cli::registerSimulateCommand(app);
+#ifdef SEMFUSE_NETWORK_VERBS
   semfuse::cli::registerTrainCommand(app);
   semfuse::cli::registerReconstructCommand(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -7,7 +7,7 @@
 #include "core/atomic_file.h"
 #include "core/timer.h"
 #include "nn/reconstruction_model.h"
-#include "pipeline/reconstruct_job.h"
+#include "learned/reconstruct_job.h"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>

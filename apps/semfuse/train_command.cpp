@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 #include "nn/trainer.h"
-#include "pipeline/training_data.h"
+#include "learned/training_data.h"
 
 #include <CLI/CLI.hpp>
 #include <cstdio>

@@ -10,7 +10,7 @@
 #include "mesh/class_surfaces.h"
 #include "nn/reconstruction_model.h"
 #include "pipeline/evaluate_job.h"
-#include "pipeline/reconstruct_job.h"
+#include "learned/reconstruct_job.h"
 #include "pipeline/simulate_job.h"
 #include "sim/simulated_dataset.h"
 

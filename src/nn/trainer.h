@@ -1,7 +1,7 @@
 #pragma once
 /// @file Training a semantic fusion model (docs/method.md §6): augmented random crops of fused
 /// scenes, the loss L_s + λ_f L_f, Adam, validation, checkpoints that resume exactly.
-/// Torch-free interface. The scenes come from outside (pipeline/training_data.h fuses and caches
+/// Torch-free interface. The scenes come from outside (learned/training_data.h fuses and caches
 /// them), so that nn depends on core alone.
 
 #include "core/scene_volumes.h"
@@ -139,7 +139,7 @@ double checkpointScore(const ValidationScores& scores);
 
 /// A training scene, read box by box so that a run over many scenes holds only its crops: the
 /// grid, label set and ground truth (one byte per voxel) in memory, the sensors' volumes behind
-/// `read` (pipeline/training_data.h maps them from files; inMemory holds them).
+/// `read` (learned/training_data.h maps them from files; inMemory holds them).
 struct TrainingScene {
   std::string name;  ///< for error messages
   core::Grid grid;

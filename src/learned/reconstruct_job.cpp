@@ -1,4 +1,4 @@
-#include "pipeline/reconstruct_job.h"
+#include "learned/reconstruct_job.h"
 
 #include "core/error.h"
 #include "core/timer.h"

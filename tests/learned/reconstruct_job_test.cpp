@@ -1,6 +1,6 @@
 // The rules of the reconstruct job: which sensors a model reads, and the confidence
 // statistics every result records.
-#include "pipeline/reconstruct_job.h"
+#include "learned/reconstruct_job.h"
 
 #include "common/test_data.h"
 #include "common/wall_dataset.h"

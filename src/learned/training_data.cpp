@@ -1,4 +1,4 @@
-#include "pipeline/training_data.h"
+#include "learned/training_data.h"
 
 #include "eval/metrics.h"
 #include "io/dataset_reader.h"

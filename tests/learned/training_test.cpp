@@ -1,7 +1,7 @@
 // End-to-end tests of training on a generated scene (dataset -> fusion -> nn::Trainer through
-// pipeline/training_data.h): overfitting, exact resume, tiled inference of a trained model, and
+// learned/training_data.h): overfitting, exact resume, tiled inference of a trained model, and
 // learned confidences finding the simulated outliers.
-#include "pipeline/training_data.h"
+#include "learned/training_data.h"
 
 #include "common/test_data.h"
 #include "core/error.h"
