@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace semfuse::fusion {
@@ -37,23 +38,53 @@ std::vector<float> uniformDataTerm(const std::vector<const core::SemanticVolume*
   return out;
 }
 
-std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid,
-                                   std::vector<uint8_t>* observed) {
+namespace {
+
+/// z-slices [z0, z0 + nz) of `grid` as a grid of their own (the same voxel centres).
+core::Grid zSlab(const core::Grid& grid, int z0, int nz) {
+  core::Grid g = grid;
+  g.origin_m.z() += grid.voxel_size_m * z0;
+  g.dims.z() = nz;
+  return g;
+}
+
+/// uniformDataTerm into `out` (numVoxels × K); `observers` (numVoxels) receives how many
+/// sensors observed each voxel.
+void uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid, float* out,
+                     uint8_t* observers) {
   if (sensors.empty()) throw std::invalid_argument("uniformDataTerm: no sensors");
   if (sensors.size() > 255) throw std::invalid_argument("uniformDataTerm: more than 255 sensors");
   const int K = sensors[0]->numLabels();
   for (const auto* s : sensors)
     if (s->numLabels() != K) throw std::invalid_argument("uniformDataTerm: sensors differ in label count");
   const int64_t n = grid.numVoxels();
-  std::vector<float> out(static_cast<size_t>(n) * K, 0.f);
-  std::vector<uint8_t> observers(static_cast<size_t>(n), 0);
-  for (const auto* s : sensors) s->addMeanDataTerm(grid, out.data(), observers.data());
+  std::fill(out, out + n * K, 0.f);
+  std::fill(observers, observers + n, uint8_t(0));
+  for (const auto* s : sensors) s->addMeanDataTerm(grid, out, observers);
   if (sensors.size() > 1) {
 #pragma omp parallel for schedule(static)
     for (int64_t v = 0; v < n; ++v)
       if (observers[v] > 1)
         for (int l = 0; l < K; ++l) out[v * K + l] /= static_cast<float>(observers[v]);
   }
+}
+
+}  // namespace
+
+void uniformDataTermSlices(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid, int z0,
+                           int nz, float* out) {
+  const core::Grid box = zSlab(grid, z0, nz);
+  std::vector<uint8_t> observers(static_cast<size_t>(box.numVoxels()));
+  uniformDataTerm(sensors, box, out, observers.data());
+}
+
+std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid,
+                                   std::vector<uint8_t>* observed) {
+  const int K = sensors.empty() ? 0 : sensors[0]->numLabels();
+  const int64_t n = grid.numVoxels();
+  std::vector<float> out(static_cast<size_t>(n) * K);
+  std::vector<uint8_t> observers(static_cast<size_t>(n));
+  uniformDataTerm(sensors, grid, out.data(), observers.data());
   if (observed) {
 #pragma omp parallel for schedule(static)
     for (int64_t v = 0; v < n; ++v) observers[v] = observers[v] > 0;
@@ -73,13 +104,10 @@ std::vector<uint8_t> observedMask(const std::vector<const core::SemanticVolume*>
   return mask;
 }
 
-core::LabelVolume argminLabels(const std::vector<float>& data_term, int num_labels,
-                               const core::Grid& grid, const std::vector<uint8_t>& observed) {
-  const int64_t n = grid.numVoxels();
-  if (static_cast<int64_t>(data_term.size()) != n * num_labels ||
-      static_cast<int64_t>(observed.size()) != n)
-    throw std::invalid_argument("argminLabels: data term or mask size does not match the grid");
-  core::LabelVolume out(grid);
+namespace {
+
+/// argminLabels of `n` voxels: `observed` nonzero where a sensor saw the voxel.
+void argminLabels(const float* data_term, int num_labels, const uint8_t* observed, int64_t n, uint8_t* labels) {
 #pragma omp parallel for schedule(static)
   for (int64_t v = 0; v < n; ++v) {
     if (!observed[v]) continue;
@@ -89,7 +117,47 @@ core::LabelVolume argminLabels(const std::vector<float>& data_term, int num_labe
       if (f[l] < f[best]) best = l;
     // In front of a surface (0 < sd ≤ δ) the observed class gets a positive cost and every
     // other label zero: no label has evidence for it, and the voxel is free space.
-    out.labels[v] = static_cast<uint8_t>(f[best] < 0 ? best : num_labels - 1);
+    labels[v] = static_cast<uint8_t>(f[best] < 0 ? best : num_labels - 1);
+  }
+}
+
+}  // namespace
+
+core::LabelVolume argminLabels(const std::vector<float>& data_term, int num_labels,
+                               const core::Grid& grid, const std::vector<uint8_t>& observed) {
+  const int64_t n = grid.numVoxels();
+  if (static_cast<int64_t>(data_term.size()) != n * num_labels ||
+      static_cast<int64_t>(observed.size()) != n)
+    throw std::invalid_argument("argminLabels: data term or mask size does not match the grid");
+  core::LabelVolume out(grid);
+  argminLabels(data_term.data(), num_labels, observed.data(), n, out.labels.data());
+  return out;
+}
+
+core::LabelVolume uniformArgminLabels(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid) {
+  if (sensors.empty()) throw std::invalid_argument("uniformArgminLabels: no sensors");
+  const int K = sensors[0]->numLabels();
+  core::LabelVolume out(grid);
+  const int64_t slice = int64_t(grid.dims.x()) * grid.dims.y();
+  if (slice == 0) return out;
+  // Slabs of about a million voxels, one per thread at a time (each slab's own loops run
+  // serially inside the parallel one).
+  const int slab = static_cast<int>(std::max<int64_t>(1, (int64_t(1) << 20) / slice));
+  const int num_slabs = (grid.dims.z() + slab - 1) / slab;
+#pragma omp parallel
+  {
+    std::vector<float> term;
+    std::vector<uint8_t> observers;
+#pragma omp for schedule(dynamic, 1)
+    for (int b = 0; b < num_slabs; ++b) {
+      const int z0 = b * slab, nz = std::min(slab, grid.dims.z() - z0);
+      const core::Grid box = zSlab(grid, z0, nz);
+      const int64_t n = box.numVoxels();
+      term.resize(static_cast<size_t>(n) * K);
+      observers.resize(static_cast<size_t>(n));
+      uniformDataTerm(sensors, box, term.data(), observers.data());
+      argminLabels(term.data(), K, observers.data(), n, out.labels.data() + z0 * slice);
+    }
   }
   return out;
 }

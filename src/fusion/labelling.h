@@ -20,6 +20,10 @@ std::vector<float> uniformDataTerm(const std::vector<const core::SemanticVolume*
 /// `observed` is given it receives the voxels observed by any sensor (observedMask).
 std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid,
                                    std::vector<uint8_t>* observed = nullptr);
+/// The z-slices [z0, z0 + nz) of that data term, into `out` (nz·ny·nx × K): pieces of a grid
+/// too large to hold the whole data term of (`fuse` writes it to volumes.npz so).
+void uniformDataTermSlices(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid, int z0,
+                           int nz, float* out);
 
 /// Per voxel, the weight-averaged TSDF of the sensors (weights summed); sensors share the grid.
 core::TsdfVolume weightedTsdf(const std::vector<const core::TsdfVolume*>& sensors);
@@ -33,5 +37,8 @@ std::vector<uint8_t> observedMask(const std::vector<const core::SemanticVolume*>
 /// free space; kUnknownLabel where `observed` is 0.
 core::LabelVolume argminLabels(const std::vector<float>& data_term, int num_labels,
                                const core::Grid& grid, const std::vector<uint8_t>& observed);
+/// argminLabels of uniformDataTerm(sensors, grid) and its observed voxels, computed slab by
+/// slab without holding the whole data term.
+core::LabelVolume uniformArgminLabels(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid);
 
 }  // namespace semfuse::fusion

@@ -235,6 +235,14 @@ std::vector<float> MultiSensorFuser::sensorDataTerm(size_t s) const {
   return uniformDataTerm({&blocks_[s]}, g);
 }
 
+void MultiSensorFuser::standardDataTermSlices(int z0, int nz, float* out) const {
+  uniformDataTermSlices(blockPtrs(), grid(), z0, nz, out);
+}
+
+void MultiSensorFuser::sensorDataTermSlices(size_t s, int z0, int nz, float* out) const {
+  uniformDataTermSlices({&blocks_.at(s)}, grid(), z0, nz, out);
+}
+
 std::vector<uint8_t> MultiSensorFuser::observed() const {
   const core::Grid& g = grid();
   std::vector<uint8_t> mask(static_cast<size_t>(g.numVoxels()), 0);
@@ -278,5 +286,7 @@ std::vector<Eigen::Vector3i> MultiSensorFuser::surfaceChunks(int chunk_blocks) c
 core::LabelVolume MultiSensorFuser::inputLabels(const std::vector<float>& standard_data_term) const {
   return argminLabels(standard_data_term, num_labels_, grid(), observed());
 }
+
+core::LabelVolume MultiSensorFuser::inputLabels() const { return uniformArgminLabels(blockPtrs(), grid()); }
 
 }  // namespace semfuse::fusion

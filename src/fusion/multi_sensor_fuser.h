@@ -68,8 +68,10 @@ class MultiSensorFuser {
   uint64_t blockBytes() const;
   /// Voxels observed by any sensor, counted on the blocks.
   int64_t observedVoxels() const;
-  /// Bytes of the dense volumes `fuse` writes for grid(): the combined data term, labels and
-  /// TSDF, and every sensor's data term, count, TSDF (and features).
+  /// Bytes of the dense volumes `fuse` writes for grid(), uncompressed: the combined data term,
+  /// labels and TSDF, and every sensor's data term, count, TSDF (and features) — the measure of
+  /// whether a scene gets them. (The data terms, the largest, are written a few slices at a
+  /// time and never held whole: standardDataTermSlices.)
   uint64_t denseBytes() const;
 
   /// Dense copies on grid(), made on first use after the last integration; throw
@@ -86,6 +88,10 @@ class MultiSensorFuser {
   std::vector<float> standardDataTerm() const;
   /// Sensor `s`'s normalised data term f_s / max(n_s, 1) on grid(), cut from its blocks.
   std::vector<float> sensorDataTerm(size_t s) const;
+  /// The z-slices [z0, z0 + nz) of grid() of standardDataTerm() and sensorDataTerm(s), into
+  /// `out` (nz·ny·nx × K), for writing them without holding them. Thread-safe.
+  void standardDataTermSlices(int z0, int nz, float* out) const;
+  void sensorDataTermSlices(size_t s, int z0, int nz, float* out) const;
   /// Voxels observed by any sensor.
   std::vector<uint8_t> observed() const;
   /// Weight-averaged TSDF over all sensors.
@@ -98,6 +104,8 @@ class MultiSensorFuser {
   /// Argmin labelling of standardDataTerm() — passed in, as its callers need it too and it is
   /// the largest array of a scene —, kUnknownLabel where unobserved ("input" row).
   core::LabelVolume inputLabels(const std::vector<float>& standard_data_term) const;
+  /// The same from the blocks, slab by slab, for a caller that does not hold the data term.
+  core::LabelVolume inputLabels() const;
 
  private:
   std::vector<const core::BlockVolume*> blockPtrs() const;

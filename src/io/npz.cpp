@@ -345,7 +345,7 @@ void NpzWriter::insert(const std::string& name, const std::vector<int64_t>& shap
                                 " does not match " + std::to_string(data.size()) + " values");
   }
   entries_[name] = Entry{DtypeOf<T>::kName, shape, std::move(owner), reinterpret_cast<const uint8_t*>(data.data()),
-                         data.size() * sizeof(T)};
+                         data.size() * sizeof(T), {}};
 }
 
 template <typename T>
@@ -359,9 +359,26 @@ void NpzWriter::addView(const std::string& name, const std::vector<int64_t>& sha
   insert(name, shape, data, nullptr);
 }
 
+template <typename T>
+void NpzWriter::addGenerated(const std::string& name, const std::vector<int64_t>& shape,
+                             std::shared_ptr<const SliceFill<T>> fill) {
+  if (name.empty()) throw std::invalid_argument("NpzWriter::addGenerated: empty array name");
+  const int64_t n = product(shape);
+  if (n < 0 || shape.empty() || !fill)
+    throw std::invalid_argument("NpzWriter::addGenerated('" + name + "'): shape " + shapeRepr(shape) +
+                                " has no slices, or no fill");
+  const SliceFill<T>* f = fill.get();
+  // The generator's address identifies it: entries sharing one are deflated once (its bytes
+  // stand in for the data pointer of a viewed entry).
+  entries_[name] = Entry{DtypeOf<T>::kName, shape, fill, reinterpret_cast<const uint8_t*>(f), size_t(n) * sizeof(T),
+                         [f](int64_t first, int64_t count, uint8_t* out) { (*f)(first, count, reinterpret_cast<T*>(out)); }};
+}
+
 #define SEMFUSE_NPZ_WRITER_TYPE(T)                                                                 \
   template void NpzWriter::add<T>(const std::string&, const std::vector<int64_t>&, std::vector<T>); \
-  template void NpzWriter::addView<T>(const std::string&, const std::vector<int64_t>&, const std::vector<T>&);
+  template void NpzWriter::addView<T>(const std::string&, const std::vector<int64_t>&, const std::vector<T>&); \
+  template void NpzWriter::addGenerated<T>(const std::string&, const std::vector<int64_t>&,         \
+                                           std::shared_ptr<const SliceFill<T>>);
 SEMFUSE_NPZ_WRITER_TYPE(float)
 SEMFUSE_NPZ_WRITER_TYPE(double)
 SEMFUSE_NPZ_WRITER_TYPE(uint8_t)
@@ -438,8 +455,11 @@ struct DeflatedEntry {
 struct NpyEntry {
   std::string name;
   std::string preamble;  ///< npyPreamble: deflated as the entry's first piece
-  const uint8_t* data;   ///< the array's bytes, not copied
+  const uint8_t* data;   ///< the array's bytes, not copied (a generated entry: its generator)
   size_t size;
+  /// A generated entry: writes the bytes of slices [first, first + count) (NpzWriter::Entry).
+  std::function<void(int64_t first, int64_t count, uint8_t* out)> generate = {};
+  size_t slice_bytes = 0;
 };
 
 std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
@@ -449,6 +469,7 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
     std::vector<uint8_t> out;
     uint32_t crc = 0;
     int error = Z_OK;
+    std::string failure;  ///< what a generator threw
   };
   // An entry that views the same bytes as an earlier one (the fused data term of a single
   // sensor is that sensor's own) is deflated once and stored twice.
@@ -468,21 +489,35 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
   for (size_t f = 0; f < files.size(); ++f) {
     if (source[f] != f) continue;
     const size_t n = files[f].size;
-    pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}});
-    for (size_t off = 0; off < n; off += kDeflatePiece)
-      pieces.push_back({f, off, std::min(kDeflatePiece, n - off), off + kDeflatePiece >= n, {}});
+    pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}, 0, Z_OK, {}});
+    // A generated entry's pieces are whole slices.
+    const size_t step = files[f].generate && files[f].slice_bytes > 0
+                            ? std::max<size_t>(1, kDeflatePiece / files[f].slice_bytes) * files[f].slice_bytes
+                            : kDeflatePiece;
+    for (size_t off = 0; off < n; off += step)
+      pieces.push_back({f, off, std::min(step, n - off), off + step >= n, {}, 0, Z_OK, {}});
   }
 #pragma omp parallel
   {
     // Each piece deflates into this thread's buffer and keeps only its compressed bytes: a
     // deflateBound-sized buffer per piece would fault in a fresh page for every input byte.
-    std::vector<uint8_t> scratch;
+    std::vector<uint8_t> scratch, generated;
 #pragma omp for schedule(dynamic, 1)
     for (int64_t p = 0; p < int64_t(pieces.size()); ++p) {
       Piece& piece = pieces[size_t(p)];
       const NpyEntry& file = files[piece.file];
-      const auto* in = piece.offset == kPreamble ? reinterpret_cast<const Bytef*>(file.preamble.data())
-                                                 : file.data + piece.offset;
+      const Bytef* in = piece.offset == kPreamble ? reinterpret_cast<const Bytef*>(file.preamble.data())
+                                                  : file.data + piece.offset;
+      if (file.generate && piece.offset != kPreamble) {
+        generated.resize(piece.size);
+        try {
+          file.generate(int64_t(piece.offset / file.slice_bytes), int64_t(piece.size / file.slice_bytes), generated.data());
+        } catch (const std::exception& e) {
+          piece.failure = e.what();
+          continue;
+        }
+        in = generated.data();
+      }
       piece.crc = uint32_t(crc32(0L, in, uInt(piece.size)));
       z_stream z{};
       piece.error = deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
@@ -509,6 +544,8 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
     entries[f].size = files[f].preamble.size() + files[f].size;
   }
   for (Piece& piece : pieces) {
+    if (!piece.failure.empty())
+      throw std::runtime_error("cannot produce " + files[piece.file].name + ": " + piece.failure);
     if (piece.error != Z_OK)
       throw std::runtime_error("zlib cannot deflate " + files[piece.file].name + " (error " +
                                std::to_string(piece.error) + ")");
@@ -581,7 +618,13 @@ zip_source_t* deflatedSourceFor(const DeflatedEntry& entry, zip_t* zip) {
 void NpzWriter::write(const std::string& path) const {
   std::vector<NpyEntry> files;
   files.reserve(entries_.size());
-  for (const auto& [name, e] : entries_) files.push_back({name + ".npy", npyPreamble(e.dtype, e.shape), e.data, e.bytes});
+  for (const auto& [name, e] : entries_) {
+    files.push_back({name + ".npy", npyPreamble(e.dtype, e.shape), e.data, e.bytes});
+    if (e.generate) {
+      files.back().generate = e.generate;
+      files.back().slice_bytes = e.shape[0] > 0 ? e.bytes / size_t(e.shape[0]) : 0;
+    }
+  }
   std::vector<DeflatedEntry> entries;
   try {
     entries = deflateEntries(files);

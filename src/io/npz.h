@@ -3,6 +3,7 @@
 /// `numpy.load("volumes.npz")`. Arrays are C-ordered; volumes are stored [z, y, x(, channel)].
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -34,6 +35,17 @@ class NpzWriter {
   /// volumes are hundreds of MB, and a copy costs as much as compressing them.
   template <typename T>
   void addView(const std::string& name, const std::vector<int64_t>& shape, const std::vector<T>& data);
+  /// Writes the C-ordered values of slices [first, first + count) of an array's first dimension
+  /// to `out`.
+  template <typename T>
+  using SliceFill = std::function<void(int64_t first, int64_t count, T* out)>;
+  /// Adds an array whose values `fill` produces while the archive is written, a few slices at a
+  /// time — for an array too large to hold beside the others, cut on demand from sparse
+  /// storage. `fill` is called from several threads at once, for distinct slices; entries given
+  /// the same `fill` object are generated and deflated once.
+  template <typename T>
+  void addGenerated(const std::string& name, const std::vector<int64_t>& shape,
+                    std::shared_ptr<const SliceFill<T>> fill);
   /// Writes all arrays (deflate-compressed) to `path` through a temporary file and a rename.
   /// Throws core::IoError naming the path on failure.
   void write(const std::string& path) const;
@@ -42,9 +54,11 @@ class NpzWriter {
   struct Entry {
     const char* dtype;
     std::vector<int64_t> shape;
-    std::shared_ptr<const void> owner;  ///< keeps added (not viewed) data alive
-    const uint8_t* data;
+    std::shared_ptr<const void> owner;  ///< keeps added (not viewed) data, or the generator, alive
+    const uint8_t* data;                ///< null for a generated entry
     size_t bytes;
+    /// Generated entries: writes the bytes of slices [first, first + count) to `out`.
+    std::function<void(int64_t first, int64_t count, uint8_t* out)> generate;
   };
   template <typename T>
   void insert(const std::string& name, const std::vector<int64_t>& shape, const std::vector<T>& data,

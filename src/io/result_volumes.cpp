@@ -35,6 +35,14 @@ void ResultVolumesWriter::addView(const std::string& name, const std::vector<T>&
   npz_.addView(name, volumeShape(grid_, channels), values);
 }
 
+template <typename T>
+void ResultVolumesWriter::addGenerated(const std::string& name, std::shared_ptr<const NpzWriter::SliceFill<T>> fill,
+                                       int channels) {
+  npz_.addGenerated(name, volumeShape(grid_, channels), std::move(fill));
+}
+
+template void ResultVolumesWriter::addGenerated(const std::string&, std::shared_ptr<const NpzWriter::SliceFill<float>>,
+                                                int);
 template void ResultVolumesWriter::add(const std::string&, std::vector<float>, int);
 template void ResultVolumesWriter::add(const std::string&, std::vector<uint8_t>, int);
 template void ResultVolumesWriter::add(const std::string&, std::vector<uint32_t>, int);

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,10 @@ class ResultVolumesWriter {
   void add(const std::string& name, std::vector<T> values, int channels = 1);
   template <typename T>
   void addView(const std::string& name, const std::vector<T>& values, int channels = 1);
+  /// Adds a volume whose values `fill(first, count, out)` writes while the archive is written,
+  /// z-slices [first, first + count) at a time (NpzWriter::addGenerated).
+  template <typename T>
+  void addGenerated(const std::string& name, std::shared_ptr<const NpzWriter::SliceFill<T>> fill, int channels = 1);
   /// Throws core::IoError naming the path.
   void write(const std::string& path) const;
 

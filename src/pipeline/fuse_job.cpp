@@ -18,23 +18,29 @@ namespace semfuse::pipeline {
 namespace {
 
 void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser,
-                  const core::TsdfVolume& fused_tsdf, const std::vector<float>& data_term,
-                  const core::LabelVolume& labels) {
-  // Every volume is alive until the write, so the writer refers to them instead of copying.
+                  const core::TsdfVolume& fused_tsdf, const core::LabelVolume& labels) {
+  // Every volume is alive until the write, so the writer refers to them instead of copying;
+  // the data terms (K floats per voxel, the largest arrays) are cut from the blocks a few
+  // slices at a time while the archive is written, and never held whole.
+  using Fill = io::NpzWriter::SliceFill<float>;
   io::ResultVolumesWriter w(fuser.grid());
   const int K = fuser.numLabels();
   w.addView("tsdf", fused_tsdf.tsdf);
   w.addView("weight", fused_tsdf.weight);
   w.addView("labels", labels.labels);
-  w.addView("data_term", data_term, K);
+  const auto standard = std::make_shared<const Fill>(
+      [&fuser](int64_t z0, int64_t nz, float* out) { fuser.standardDataTermSlices(int(z0), int(nz), out); });
+  w.addGenerated("data_term", standard, K);
   for (size_t s = 0; s < fuser.numSensors(); ++s) {
     const std::string prefix = "sensor_" + fuser.sensorName(s) + "_";
     // With one sensor the standard data term is that sensor's normalised one, bit for bit
-    // (fusion::uniformDataTerm): the same bytes, which the writer deflates once.
+    // (fusion::uniformDataTerm): the same generator, which the writer runs and deflates once.
     if (fuser.numSensors() == 1)
-      w.addView(prefix + "data_term", data_term, K);
+      w.addGenerated(prefix + "data_term", standard, K);
     else
-      w.add(prefix + "data_term", fuser.sensorDataTerm(s), K);
+      w.addGenerated(prefix + "data_term", std::make_shared<const Fill>([&fuser, s](int64_t z0, int64_t nz, float* out) {
+                       fuser.sensorDataTermSlices(s, int(z0), int(nz), out);
+                     }), K);
     w.add(prefix + "count", fuser.blocks(s).count(fuser.grid()));
     w.addView(prefix + "tsdf", fuser.tsdf(s).tsdf);
     w.addView(prefix + "weight", fuser.tsdf(s).weight);
@@ -86,8 +92,7 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   nlohmann::json label_counts;
   if (dense) {
     const core::Stopwatch combine;
-    const std::vector<float> data_term = fuser.standardDataTerm();
-    const core::LabelVolume labels = fuser.inputLabels(data_term);
+    const core::LabelVolume labels = fuser.inputLabels();
     const core::TsdfVolume fused_tsdf = fuser.fusedTsdf();
     combine_s = combine.seconds();
     const core::Stopwatch class_meshing;
@@ -95,7 +100,7 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
       meshes.push_back(m);
     mesh_s += class_meshing.seconds();
     const core::Stopwatch writing;
-    writeVolumes(dir + "/volumes.npz", fuser, fused_tsdf, data_term, labels);
+    writeVolumes(dir + "/volumes.npz", fuser, fused_tsdf, labels);
     write_s = writing.seconds();
     label_counts = io::labelCountsJson(labels.labels, dataset.labels);
   } else {

@@ -5,6 +5,7 @@
 #include <zip.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -241,6 +242,63 @@ TEST(Npz, EntriesViewingTheSameBytesEachReadBackWithTheirOwnHeaderAndCrc) {
   EXPECT_EQ(arrays.at("c").as<float>(), shared);
   EXPECT_EQ(arrays.at("c").shape, (std::vector<int64_t>{1000, 3000}));
   EXPECT_EQ(arrays.at("d").as<float>(), shared);
+}
+
+TEST(Npz, GeneratedEntriesAreTheArraysTheirSlicesMake) {
+  // An array produced slice by slice while the archive is written: several pieces of whole
+  // slices, generated on several threads; entries sharing a generator run it once per slice.
+  test::TempDir tmp;
+  const int64_t nz = 9, ny = 300, nx = 1000;  // 1.2 MB slices, pieces of three
+  const auto value = [](int64_t z, int64_t y, int64_t x) { return float(z * 1000 + y) + 0.001f * float(x % 997); };
+  std::vector<float> expected(size_t(nz * ny * nx));
+  for (int64_t z = 0; z < nz; ++z)
+    for (int64_t y = 0; y < ny; ++y)
+      for (int64_t x = 0; x < nx; ++x) expected[size_t((z * ny + y) * nx + x)] = value(z, y, x);
+  std::atomic<int64_t> slices_made{0};
+  const auto fill = std::make_shared<const NpzWriter::SliceFill<float>>([&](int64_t first, int64_t count, float* out) {
+    slices_made += count;
+    for (int64_t z = first; z < first + count; ++z)
+      for (int64_t y = 0; y < ny; ++y)
+        for (int64_t x = 0; x < nx; ++x) *out++ = value(z, y, x);
+  });
+  NpzWriter w;
+  w.addGenerated("a", {nz, ny, nx}, fill);
+  w.addGenerated("b", {nz, ny, nx}, fill);
+  w.addView("c", {nz, ny, nx}, expected);
+  w.addGenerated<uint8_t>("small", {3, 2}, std::make_shared<const NpzWriter::SliceFill<uint8_t>>(
+                                               [](int64_t first, int64_t count, uint8_t* out) {
+                                                 for (int64_t i = 0; i < 2 * count; ++i) out[i] = uint8_t(2 * first + i);
+                                               }));
+  const std::string path = (tmp / "generated.npz").string();
+  w.write(path);
+  EXPECT_EQ(slices_made.load(), nz);
+  const auto raw = zipEntries(path);  // reads every entry to its end: the CRCs are checked
+  EXPECT_EQ(raw.at("a.npy"), raw.at("c.npy"));
+  EXPECT_EQ(raw.at("b.npy"), raw.at("c.npy"));
+  const auto arrays = readNpz(path);
+  EXPECT_EQ(arrays.at("a").as<float>(), expected);
+  EXPECT_EQ(arrays.at("a").shape, (std::vector<int64_t>{nz, ny, nx}));
+  EXPECT_EQ(arrays.at("small").as<uint8_t>(), (std::vector<uint8_t>{0, 1, 2, 3, 4, 5}));
+}
+
+TEST(Npz, AGeneratorThatFailsNamesTheArrayAndLeavesNoFile) {
+  test::TempDir tmp;
+  const std::string path = (tmp / "x.npz").string();
+  NpzWriter w;
+  w.add("fine", {1}, std::vector<float>{1});
+  w.addGenerated<float>("broken", {4, 2}, std::make_shared<const NpzWriter::SliceFill<float>>(
+                                              [](int64_t, int64_t, float*) { throw std::runtime_error("no blocks"); }));
+  try {
+    w.write(path);
+    FAIL() << "expected IoError";
+  } catch (const core::IoError& e) {
+    EXPECT_EQ(e.path(), path);
+    EXPECT_NE(std::string(e.what()).find("broken.npy"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no blocks"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path()), fs::directory_iterator()), 0);
+  EXPECT_THROW(w.addGenerated<float>("empty", {}, std::make_shared<const NpzWriter::SliceFill<float>>()),
+               std::invalid_argument);
 }
 
 TEST(Npz, OutputIsReproducible) {
