@@ -23,12 +23,13 @@ bool isWatertight(const core::TriangleMesh& mesh) {
   }
   std::sort(edges.begin(), edges.end());
   if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return false;
-  for (const uint64_t e : edges) {
-    if (!std::binary_search(edges.begin(), edges.end(), key(uint32_t(e), uint32_t(e >> 32)))) {
-      return false;
-    }
-  }
-  return true;
+  // Every twin present, with no duplicate edges: the reversed edges, sorted, are the edges
+  // (a second sort, sequential, rather than a binary search per edge).
+  std::vector<uint64_t> twins(edges.size());
+  std::transform(edges.begin(), edges.end(), twins.begin(),
+                 [&](uint64_t e) { return key(uint32_t(e), uint32_t(e >> 32)); });
+  std::sort(twins.begin(), twins.end());
+  return twins == edges;
 }
 
 double signedVolume(const core::TriangleMesh& mesh) {

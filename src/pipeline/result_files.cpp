@@ -4,6 +4,8 @@
 #include "mesh/topology.h"
 
 #include <cctype>
+#include <exception>
+#include <vector>
 
 namespace semfuse::pipeline {
 
@@ -22,12 +24,23 @@ nlohmann::json writeMeshFile(const std::string& dir, const std::string& file,
 
 nlohmann::json writeClassMeshes(const std::string& dir, const std::vector<mesh::ClassSurface>& surfaces,
                                 const core::LabelSet& labels) {
-  nlohmann::json records = nlohmann::json::array();
-  for (const auto& s : surfaces) {
-    const std::string& name = labels.classes.at(static_cast<size_t>(s.label));
-    records.push_back(writeMeshFile(dir, "mesh_" + fileSafe(name) + ".ply", name, s.mesh));
+  // One class per thread: each has its own file, and the topology check and PLY encoding of
+  // a dozen meshes ran on one core.
+  std::vector<nlohmann::json> records(surfaces.size());
+  std::vector<std::exception_ptr> failures(surfaces.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t i = 0; i < static_cast<int64_t>(surfaces.size()); ++i) {
+    const mesh::ClassSurface& s = surfaces[size_t(i)];
+    try {
+      const std::string& name = labels.classes.at(static_cast<size_t>(s.label));
+      records[size_t(i)] = writeMeshFile(dir, "mesh_" + fileSafe(name) + ".ply", name, s.mesh);
+    } catch (...) {
+      failures[size_t(i)] = std::current_exception();
+    }
   }
-  return records;
+  for (const std::exception_ptr& f : failures)
+    if (f) std::rethrow_exception(f);
+  return nlohmann::json(records);
 }
 
 }  // namespace semfuse::pipeline
