@@ -23,24 +23,34 @@ BlockCuller::BlockCuller(const core::Grid& grid, const core::DepthImage& depth_m
 BlockCuller::Reach BlockCuller::reach(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
   // Camera-frame z range and image footprint of the box's voxel centres. Perspective maps
   // segments to segments, so the projected corners bound the projection of the whole box.
+  // The first corner is transformed, the others stepped from it along the box's edges in the
+  // camera frame (three additions instead of a transform each), and each corner divides once.
   const double* T = T_;
+  const Eigen::Vector3d p0 = grid_.voxelCenter(lo.x(), lo.y(), lo.z());
+  const Eigen::Vector3d c0(T[0] * p0.x() + T[1] * p0.y() + T[2] * p0.z() + T[3],
+                           T[4] * p0.x() + T[5] * p0.y() + T[6] * p0.z() + T[7],
+                           T[8] * p0.x() + T[9] * p0.y() + T[10] * p0.z() + T[11]);
+  const double vs = grid_.voxel_size_m;
+  const Eigen::Vector3d ex = Eigen::Vector3d(T[0], T[4], T[8]) * (vs * (hi.x() - 1 - lo.x()));
+  const Eigen::Vector3d ey = Eigen::Vector3d(T[1], T[5], T[9]) * (vs * (hi.y() - 1 - lo.y()));
+  const Eigen::Vector3d ez = Eigen::Vector3d(T[2], T[6], T[10]) * (vs * (hi.z() - 1 - lo.z()));
   double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
   double umin = zmin, umax = -zmin, vmin = zmin, vmax = -zmin;
   bool behind = false;
   for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d p = grid_.voxelCenter((c & 1) ? hi.x() - 1 : lo.x(),
-                                                (c & 2) ? hi.y() - 1 : lo.y(),
-                                                (c & 4) ? hi.z() - 1 : lo.z());
-    const double x = T[0] * p.x() + T[1] * p.y() + T[2] * p.z() + T[3];
-    const double y = T[4] * p.x() + T[5] * p.y() + T[6] * p.z() + T[7];
-    const double z = T[8] * p.x() + T[9] * p.y() + T[10] * p.z() + T[11];
+    Eigen::Vector3d q = c0;
+    if (c & 1) q += ex;
+    if (c & 2) q += ey;
+    if (c & 4) q += ez;
+    const double x = q.x(), y = q.y(), z = q.z();
     zmin = std::min(zmin, z);
     zmax = std::max(zmax, z);
     if (z < min_depth_) {
       behind = true;
       continue;
     }
-    const double u = K_.fx * x / z + K_.cx, v = K_.fy * y / z + K_.cy;
+    const double inv_z = 1.0 / z;
+    const double u = K_.fx * x * inv_z + K_.cx, v = K_.fy * y * inv_z + K_.cy;
     umin = std::min(umin, u);
     umax = std::max(umax, u);
     vmin = std::min(vmin, v);
