@@ -1,6 +1,7 @@
 #include "core/frame.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -21,12 +22,19 @@ void checkSize(const Image<T>& img, int width, int height, const std::string& na
 void validateFrame(const Frame& frame, int width, int height, const std::string& what) {
   if (frame.depth_m.empty()) throw std::invalid_argument(what + ": frame has no depth image");
   checkSize(frame.depth_m, width, height, "depth", what);
-  for (float d : frame.depth_m.storage()) {
-    if (!std::isfinite(d) || d < 0)
-      throw std::invalid_argument(what + ": depth contains " +
-                                  std::string(std::isnan(d) ? "NaN" : (std::isinf(d) ? "infinite" : "negative")) +
-                                  " values");
-  }
+  // First whether any value is bad, without branches (it vectorises; this runs for every frame
+  // loaded), then which.
+  const std::vector<float>& depth = frame.depth_m.storage();
+  const float* p = depth.data();
+  const size_t n = depth.size();
+  int bad = 0;
+  for (size_t i = 0; i < n; ++i) bad |= !((p[i] >= 0.f) & (p[i] <= std::numeric_limits<float>::max()));
+  if (bad)
+    for (const float d : depth)
+      if (!std::isfinite(d) || d < 0)
+        throw std::invalid_argument(what + ": depth contains " +
+                                    std::string(std::isnan(d) ? "NaN" : (std::isinf(d) ? "infinite" : "negative")) +
+                                    " values");
   checkSize(frame.intensity, width, height, "intensity", what);
   checkSize(frame.color, width, height, "colour", what);
   checkSize(frame.labels, width, height, "label", what);

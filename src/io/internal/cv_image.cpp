@@ -76,9 +76,14 @@ cv::Mat decodeBytes(const std::vector<uint8_t>& bytes, const std::string& path, 
 
 cv::Mat readMat(const std::string& path) {
   requireFile(path);
-  std::ifstream in(path, std::ios::binary);
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (!in && !in.eof()) throw core::IoError(path, "cannot read file");
+  // One read of the whole file (an istreambuf_iterator copy went byte by byte).
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw core::IoError(path, "cannot read file");
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw core::IoError(path, "cannot read file");
+  std::vector<uint8_t> bytes(static_cast<size_t>(size));
+  in.seekg(0);
+  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size)) throw core::IoError(path, "cannot read file");
   return decodeBytes(bytes, path, "", "(unreadable, corrupt or not a PNG/JPEG)");
 }
 
@@ -96,9 +101,12 @@ core::DepthImage depthFromU16(const uint16_t* values, int width, int height, dou
   core::DepthImage depth(width, height);
   float* out = depth.data();
   const size_t n = depth.size();
+  // 0 and 0xFFFF (no measurement) become 0 by a multiplication rather than a branch or select,
+  // which kept the loop from vectorising (metres ≥ 0, so the product is +0 exactly).
   for (size_t i = 0; i < n; ++i) {
     const uint16_t v = values[i];
-    out[i] = (v == 0 || v == 0xFFFF) ? 0.f : static_cast<float>(v / scale);
+    const float metres = static_cast<float>(v / scale);
+    out[i] = metres * static_cast<float>(v != 0xFFFF);
   }
   return depth;
 }
