@@ -1,5 +1,6 @@
 #include "fusion/semantic_tsdf_integrator.h"
 
+#include "core/label_ceiling.h"
 #include "core/memory.h"
 #include "fusion/internal/block_culling.h"
 #include "fusion/internal/tile_projection.h"
@@ -295,14 +296,8 @@ PreparedFrame prepareFrame(const char* fn, const core::Frame& frame, const core:
                                   " channels, expected K-1 = " + std::to_string(K - 1));
     out.source = LabelSource::kProbabilities;
   } else if (K > 0 && !frame.labels.empty()) {
-    // The maximum of label + 1, in which kNoLabel wraps to 0: a plain unsigned maximum, which
-    // vectorises (a select on kNoLabel did not, nor would an early exit). This runs on the
-    // integration's serial path, twice per frame.
-    static_assert(core::kNoLabel == 0xFFFF, "kNoLabel + 1 must wrap to 0");
-    const uint16_t* l = frame.labels.data();
-    const size_t n = frame.labels.storage().size();
-    uint16_t top = 0;
-    for (size_t i = 0; i < n; ++i) top = std::max(top, static_cast<uint16_t>(l[i] + 1));
+    // On the integration's serial path, twice per frame.
+    const uint16_t top = core::labelCeiling(frame.labels);
     const int largest = top == 0 ? 0 : top - 1;
     if (largest >= K - 1)
       throw std::invalid_argument(std::string(fn) + ": label image holds class " + std::to_string(largest) +

@@ -1,5 +1,7 @@
 #include "io/native_dataset.h"
 
+#include "core/label_ceiling.h"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -204,14 +206,7 @@ core::Image<float> readLabelProbs(const std::string& path, int width, int height
 /// kNoLabel: fusion indexes per-class arrays with it.
 template <typename Fail>
 void checkPixelLabels(const core::LabelImage& labels, size_t num_classes, Fail&& fail) {
-  // The largest label + 1 first (kNoLabel + 1 wraps to 0): a maximum without branches, which
-  // vectorises and runs for every frame loaded; the pixel is looked for only when one is bad.
-  static_assert(core::kNoLabel == 0xFFFF, "kNoLabel + 1 must wrap to 0");
-  const uint16_t* p = labels.data();
-  const size_t n = labels.storage().size();
-  uint16_t top = 0;
-  for (size_t i = 0; i < n; ++i) top = std::max(top, static_cast<uint16_t>(p[i] + 1));
-  if (top <= num_classes) return;
+  if (core::labelCeiling(labels) <= num_classes) return;  // then look for the bad pixel
   for (int v = 0; v < labels.height(); ++v)
     for (int u = 0; u < labels.width(); ++u) {
       const uint16_t l = labels(u, v);
