@@ -229,12 +229,6 @@ std::vector<float> MultiSensorFuser::standardDataTerm() const {
   return uniformDataTerm(blockPtrs(), g);
 }
 
-std::vector<float> MultiSensorFuser::sensorDataTerm(size_t s) const {
-  const core::Grid& g = grid();
-  checkDense(g, uint64_t(num_labels_) * 4 + 1, "data term of sensor '" + names_.at(s) + "'");
-  return uniformDataTerm({&blocks_[s]}, g);
-}
-
 void MultiSensorFuser::standardDataTermSlices(int z0, int nz, float* out) const {
   uniformDataTermSlices(blockPtrs(), grid(), z0, nz, out);
 }

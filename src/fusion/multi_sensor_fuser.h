@@ -86,10 +86,9 @@ class MultiSensorFuser {
   /// Uniform mean of the sensors' normalised data terms (see uniformDataTerm), cut from the
   /// blocks (uncached; no dense copy of semantic(s) is made).
   std::vector<float> standardDataTerm() const;
-  /// Sensor `s`'s normalised data term f_s / max(n_s, 1) on grid(), cut from its blocks.
-  std::vector<float> sensorDataTerm(size_t s) const;
-  /// The z-slices [z0, z0 + nz) of grid() of standardDataTerm() and sensorDataTerm(s), into
-  /// `out` (nz·ny·nx × K), for writing them without holding them. Thread-safe.
+  /// The z-slices [z0, z0 + nz) of grid() of standardDataTerm() and of sensor `s`'s normalised
+  /// data term f_s / max(n_s, 1), into `out` (nz·ny·nx × K), for writing them without holding
+  /// them. Thread-safe.
   void standardDataTermSlices(int z0, int nz, float* out) const;
   void sensorDataTermSlices(size_t s, int z0, int nz, float* out) const;
   /// Voxels observed by any sensor.
