@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace semfuse::fusion::internal {
@@ -114,10 +115,17 @@ inline void projectTile(const ProjectionFrame& f, const Eigen::Vector3f& p0, con
     t->sd[l] = sd;
     kind[l] = static_cast<uint8_t>(updated ? (sd <= band ? 1 : 2) : 0);
   }
+  // The kinds as two bit masks, eight lanes at a time (a loop over the lanes, which GCC does
+  // not vectorise, took a sixth of the tile's time): bit 0 of a kind byte is band, bit 1 free,
+  // and in the product with kGather byte i's bit 0 lands on bit 56 + i, with no carries.
+  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the kinds are read as little-endian words");
+  constexpr uint64_t kLow = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
   uint64_t band_mask = 0, free_mask = 0;
-  for (int l = 0; l < TileSamples::kLanes; ++l) {
-    band_mask |= uint64_t(kind[l] == 1) << l;
-    free_mask |= uint64_t(kind[l] == 2) << l;
+  for (int g = 0; g < TileSamples::kLanes / 8; ++g) {
+    uint64_t kinds;
+    std::memcpy(&kinds, kind + 8 * g, sizeof kinds);
+    band_mask |= (((kinds & kLow) * kGather) >> 56) << (8 * g);
+    free_mask |= ((((kinds >> 1) & kLow) * kGather) >> 56) << (8 * g);
   }
   t->band = band_mask;
   t->free = free_mask;
