@@ -59,16 +59,28 @@ void MultiSensorFuser::enableFeatures() {
 IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const core::Frame& frame,
                                              const core::PinholeIntrinsics& intrinsics,
                                              double stereo_baseline_m) {
+  return integrate(sensor_index, std::vector<const core::Frame*>{&frame}, intrinsics, stereo_baseline_m);
+}
+
+IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const std::vector<const core::Frame*>& frames,
+                                             const core::PinholeIntrinsics& intrinsics,
+                                             double stereo_baseline_m) {
   if (sensor_index >= names_.size())
     throw std::out_of_range("MultiSensorFuser::integrate: no sensor " + std::to_string(sensor_index));
+  if (frames.empty()) return {};
   core::BlockVolume& volume = blocks_[sensor_index];
   const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
-  const FrameBlocks blocks = integrator_.allocate(frame, intrinsics, &volume, crop);
+  std::vector<FrameBlocks> blocks;
+  for (const core::Frame* frame : frames) blocks.push_back(integrator_.allocate(*frame, intrinsics, &volume, crop));
   invalidateDense();
-  const IntegrationStats stats = integrator_.integrate(frame, intrinsics, &volume, blocks, crop);
-  if (features_) extractor_.extract(frame, intrinsics, stereo_baseline_m, &volume, blocks, crop);
-  volume.releaseUnused(blocks.first_new);
-  ++frames_[sensor_index];
+  std::vector<const FrameBlocks*> block_lists;
+  for (const FrameBlocks& b : blocks) block_lists.push_back(&b);
+  const IntegrationStats stats = integrator_.integrate(frames, intrinsics, &volume, block_lists, crop);
+  if (features_)
+    for (size_t f = 0; f < frames.size(); ++f)
+      extractor_.extract(*frames[f], intrinsics, stereo_baseline_m, &volume, blocks[f], crop);
+  volume.releaseUnused(blocks.front().first_new);
+  frames_[sensor_index] += frames.size();
   return stats;
 }
 
@@ -78,10 +90,11 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   if (frame_step < 1) throw std::invalid_argument("integrateStream: the frame step must be at least 1");
   end = std::min(end, stream.size());
   const size_t used = first < end ? (end - first + frame_step - 1) / frame_step : 0;
-  // Decode the next frames while this one is integrated, one per core, and only what fusion
-  // reads: loading (PNG decoding) costs more than integrating. At most that many frames are
-  // held, so memory stays bounded for any sequence length.
-  const size_t ahead = std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
+  // Frames are integrated kFrameBatch at a time (block by block, SemanticTsdfIntegrator), and
+  // the next ones decoded meanwhile, one per core, and only what fusion reads: loading (PNG
+  // decoding) costs more than integrating. At most that many frames are held, so memory stays
+  // bounded for any sequence length.
+  const size_t ahead = kFrameBatch + std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
   const core::FrameParts parts = core::FrameParts::forFusion(features_);
   std::deque<std::future<core::Frame>> next;
   size_t launched = 0;
@@ -94,12 +107,18 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
     }
   };
   launch();
-  for (size_t n = 0; n < used; ++n) {
-    const core::Frame frame = next.front().get();
-    next.pop_front();
-    launch();
-    integrate(sensor_index, frame, stream.info().intrinsics, stream.info().stereo_baseline_m);
-    if (progress) progress(n + 1, used);
+  for (size_t n = 0; n < used;) {
+    std::vector<core::Frame> batch;
+    while (batch.size() < kFrameBatch && n + batch.size() < used) {
+      batch.push_back(next.front().get());
+      next.pop_front();
+      launch();
+    }
+    std::vector<const core::Frame*> frames;
+    for (const core::Frame& f : batch) frames.push_back(&f);
+    integrate(sensor_index, frames, stream.info().intrinsics, stream.info().stereo_baseline_m);
+    for (size_t f = 0; f < batch.size(); ++f)
+      if (progress) progress(++n, used);
   }
 }
 

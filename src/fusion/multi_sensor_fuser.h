@@ -46,6 +46,12 @@ class MultiSensorFuser {
   IntegrationStats integrate(size_t sensor_index, const core::Frame& frame,
                              const core::PinholeIntrinsics& intrinsics,
                              double stereo_baseline_m = 0);
+  /// Consecutive frames of one sensor (at most SemanticTsdfIntegrator::kMaxFrameBatch) at once,
+  /// block by block: the same result as one by one, faster (the blocks stay in cache).
+  IntegrationStats integrate(size_t sensor_index, const std::vector<const core::Frame*>& frames,
+                             const core::PinholeIntrinsics& intrinsics, double stereo_baseline_m = 0);
+  /// The frames integrateStream integrates at once.
+  static constexpr size_t kFrameBatch = 4;
   /// Loads and integrates frames first, first + k, first + 2k, … before `end` of `stream`
   /// (k = frame_step ≥ 1; end clamped to the stream's size); `progress(done, total)` after each
   /// frame, total = the frames used.

@@ -445,23 +445,53 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
 IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
                                                    core::BlockVolume* volume, const FrameBlocks& blocks,
                                                    const VoxelBox* crop) const {
+  return integrate(std::vector<const core::Frame*>{&frame}, intrinsics, volume, std::vector<const FrameBlocks*>{&blocks},
+                   crop);
+}
+
+IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core::Frame*>& frames,
+                                                   const core::PinholeIntrinsics& intrinsics, core::BlockVolume* volume,
+                                                   const std::vector<const FrameBlocks*>& blocks,
+                                                   const VoxelBox* crop) const {
   const char* fn = "SemanticTsdfIntegrator::integrate";
   if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
+  if (frames.size() != blocks.size())
+    throw std::invalid_argument(std::string(fn) + ": " + std::to_string(frames.size()) + " frames but " +
+                                std::to_string(blocks.size()) + " block lists");
+  if (frames.size() > kMaxFrameBatch)
+    throw std::invalid_argument(std::string(fn) + ": at most " + std::to_string(kMaxFrameBatch) +
+                                " frames at once, got " + std::to_string(frames.size()));
   const int K = volume->numLabels();
   const core::VoxelLattice& lattice = volume->lattice();
   const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
-  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, lattice.voxel_size_m, options_);
   const BandOptions o{K, band, 1.f / band, options_.free_space_cost, options_.carve_free_space};
-  const BoxFn<BlockLayout> box_fn = selectBoxFn<BlockLayout>(p.source, true, true);
-  if (!blocks.culler && !blocks.slots.empty())
-    throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
-  if (blocks.slots.empty()) return {};
-  const internal::BlockCuller& culler = *blocks.culler;
-  const int64_t n = static_cast<int64_t>(blocks.slots.size());
+  struct FrameWork {
+    PreparedFrame p;
+    BoxFn<BlockLayout> box_fn;
+    const internal::BlockCuller* culler;
+  };
+  std::vector<FrameWork> work;
+  // Every (block, frame) pair, as slot · 2⁵ + frame: sorted, each block's frames are
+  // consecutive and in order.
+  std::vector<uint64_t> visits;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const PreparedFrame p = prepareFrame(fn, *frames[f], intrinsics, K, lattice.voxel_size_m, options_);
+    if (!blocks[f]->culler && !blocks[f]->slots.empty())
+      throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
+    work.push_back({p, selectBoxFn<BlockLayout>(p.source, true, true), blocks[f]->culler.get()});
+    for (const int32_t slot : blocks[f]->slots) visits.push_back(uint64_t(slot) << 5 | f);
+  }
+  std::sort(visits.begin(), visits.end());
+  std::vector<size_t> first_visit;  // of each block
+  for (size_t v = 0; v < visits.size(); ++v)
+    if (v == 0 || visits[v] >> 5 != visits[v - 1] >> 5) first_visit.push_back(v);
+  first_visit.push_back(visits.size());
+
+  const int64_t num_blocks = static_cast<int64_t>(first_visit.size()) - 1;
   int64_t visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 4) reduction(+ : visited, updated)
-  for (int64_t i = 0; i < n; ++i) {
-    const int32_t slot = blocks.slots[static_cast<size_t>(i)];
+  for (int64_t i = 0; i < num_blocks; ++i) {
+    const int32_t slot = static_cast<int32_t>(visits[first_visit[static_cast<size_t>(i)]] >> 5);
     const core::VoxelBlock& b = volume->block(slot);
     const Eigen::Vector3i first = volume->index().coords(slot) * core::kBlockSide;
     Eigen::Vector3i lo = first, hi = (first.array() + core::kBlockSide).matrix();
@@ -469,13 +499,17 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame, con
       lo = lo.cwiseMax(crop->lo);
       hi = hi.cwiseMin(crop->hi);
     }
-    SurfaceTarget target{volume, slot};
-    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
-      const BlockLayout vol = blockLayout(lattice, first, b, K, &target);
-      visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
-      updated += all_free ? integrateFreeBox(vol, o, slo, shi) : box_fn(vol, p.view, o, slo, shi);
-    });
+    for (size_t v = first_visit[static_cast<size_t>(i)]; v < first_visit[static_cast<size_t>(i) + 1]; ++v) {
+      const FrameWork& w = work[visits[v] & 31];
+      SurfaceTarget target{volume, slot};
+      w.culler->visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
+        const BlockLayout vol = blockLayout(lattice, first, b, K, &target);
+        visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
+        updated += all_free ? integrateFreeBox(vol, o, slo, shi) : w.box_fn(vol, w.p.view, o, slo, shi);
+      });
+    }
   }
+  const int64_t n = static_cast<int64_t>(visits.size());
   return {n, n, visited, updated};
 }
 

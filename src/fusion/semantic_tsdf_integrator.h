@@ -91,6 +91,15 @@ class SemanticTsdfIntegrator {
   IntegrationStats integrate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
                              core::BlockVolume* volume, const FrameBlocks& blocks,
                              const VoxelBox* crop = nullptr) const;
+  /// Step 2 for consecutive frames at once (at most kMaxFrameBatch, each allocated in order
+  /// before any is integrated), block by block: a block takes its frames in order while it is
+  /// in cache. Frame by frame, the next frame's blocks evict a block before it is touched
+  /// again, and the voxel updates wait on memory. The same results as integrating the frames
+  /// one by one, for any thread count.
+  static constexpr size_t kMaxFrameBatch = 32;
+  IntegrationStats integrate(const std::vector<const core::Frame*>& frames, const core::PinholeIntrinsics& intrinsics,
+                             core::BlockVolume* volume, const std::vector<const FrameBlocks*>& blocks,
+                             const VoxelBox* crop = nullptr) const;
 
   const IntegratorOptions& options() const { return options_; }
   double bandMetres(double voxel_size_m) const { return options_.band_voxels * voxel_size_m; }

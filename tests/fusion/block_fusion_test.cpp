@@ -1,6 +1,7 @@
 // Sparse fusion into voxel blocks against the dense integrator: the same numbers, on any box.
 #include "fusion/feature_extractor.h"
 #include "fusion/labelling.h"
+#include "fusion/multi_sensor_fuser.h"
 #include "fusion/semantic_tsdf_integrator.h"
 
 #include "common/synthetic.h"
@@ -155,6 +156,47 @@ TEST(BlockFusion, ResultIsIndependentOfThreadCount) {
   EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
   EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
   EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+}
+
+// Frames integrated a few at a time, block by block, give what they give one by one: the
+// counts, data term, TSDF (with carving, whose surface tiers are attached mid-frame) and
+// features, the same blocks, for either thread count.
+TEST(BlockFusion, FramesIntegratedTogetherEqualFramesOneByOne) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::VoxelLattice lattice{{0.013, -0.007, 0.002}, 0.02};
+  const auto frames = boxViews(K, 7);
+  MultiSensorFuser one(lattice, kLabels, {"cam"});
+  one.enableFeatures();
+  for (const core::Frame& f : frames) one.integrate(0, f, K);
+  const core::BlockVolume& a = one.blocks(0);
+  Eigen::Vector3i lo, hi;
+  ASSERT_TRUE(a.bounds(&lo, &hi));
+  const core::Grid box = lattice.box(lo, hi);
+  const int threads = omp_get_max_threads();
+  for (const int t : {1, std::max(2, threads)}) {
+    omp_set_num_threads(t);
+    MultiSensorFuser together(lattice, kLabels, {"cam"});
+    together.enableFeatures();
+    for (size_t first = 0; first < frames.size(); first += 3) {
+      std::vector<const core::Frame*> batch;
+      for (size_t f = first; f < std::min(frames.size(), first + 3); ++f) batch.push_back(&frames[f]);
+      together.integrate(0, batch, K);
+    }
+    const core::BlockVolume& b = together.blocks(0);
+    ASSERT_EQ(a.numBlocks(), b.numBlocks()) << t << " threads";
+    EXPECT_EQ(a.numSurfaceBlocks(), b.numSurfaceBlocks());
+    for (size_t s = 0; s < a.numBlocks(); ++s)
+      ASSERT_NE(b.index().find(a.index().coords(static_cast<int32_t>(s))), core::BlockIndex::kAbsent);
+    EXPECT_EQ(a.count(box), b.count(box));
+    EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
+    EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
+    EXPECT_EQ(a.tsdf(box).weight, b.tsdf(box).weight);
+    EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+  }
+  omp_set_num_threads(threads);
+  // Carving reached the surface blocks: the batches were tested on the tricky path.
+  const core::TsdfVolume tsdf = a.tsdf(box);
+  EXPECT_GT(std::count_if(tsdf.tsdf.begin(), tsdf.tsdf.end(), [](float d) { return d > 0.039f; }), 1000);
 }
 
 // `fuse` and `reconstruct` combine the sensors straight from their blocks; the dense copies are
