@@ -92,7 +92,12 @@ int main(int argc, char** argv) {
         fusion::MultiSensorFuser fuser(core::VoxelLattice{Eigen::Vector3d::Zero(), vs}, ds.labels.numLabels(),
                                        {stream.info().name}, opt);
         const core::Stopwatch t;
-        for (const auto& f : frames) fuser.integrate(0, f, K);
+        for (size_t first = 0; first < frames.size(); first += fusion::MultiSensorFuser::kFrameBatch) {
+          std::vector<const core::Frame*> batch;  // as integrateStream: a few frames at once
+          for (size_t i = first; i < std::min(frames.size(), first + fusion::MultiSensorFuser::kFrameBatch); ++i)
+            batch.push_back(&frames[i]);
+          fuser.integrate(0, batch, K);
+        }
         blocks_t.push_back(t.seconds());
         grid = fuser.grid();
         num_blocks = fuser.blocks(0).numBlocks();
