@@ -398,7 +398,7 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
   const int64_t num_super = int64_t(ns.x()) * ns.y() * ns.z();
   struct Candidate {
     Eigen::Vector3i block;
-    bool band;
+    bool band, in_front;
   };
   std::vector<std::vector<Candidate>> found(static_cast<size_t>(num_super));
   const auto clip = [&](const Eigen::Vector3i& a, const Eigen::Vector3i& b, Eigen::Vector3i* clo, Eigen::Vector3i* chi) {
@@ -419,7 +419,7 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
       Eigen::Vector3i blo, bhi;
       if (!clip(bc * core::kBlockSide, (bc.array() + 1).matrix() * core::kBlockSide, &blo, &bhi)) continue;
       const internal::BlockCuller::Reach r = culler.reach(blo, bhi);
-      if (r.band || r.free) found[static_cast<size_t>(n)].push_back({bc, r.band});
+      if (r.band || r.free) found[static_cast<size_t>(n)].push_back({bc, r.band, !r.band && r.in_view});
     }
   }
 
@@ -438,7 +438,10 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
     core::checkAllocation(new_bytes, "the voxel blocks of the next frame (" + std::to_string(volume->numBlocks()) +
                                          " blocks, " + core::formatBytes(volume->bytes()) + " held)");
   for (const auto& list : found)
-    for (const Candidate& c : list) out.slots.push_back(volume->allocate(c.block));
+    for (const Candidate& c : list) {
+      out.slots.push_back(volume->allocate(c.block));
+      out.in_front.push_back(c.in_front);
+    }
   return out;
 }
 
@@ -471,27 +474,30 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
     const internal::BlockCuller* culler;
   };
   std::vector<FrameWork> work;
-  // Every (block, frame) pair, as slot · 2⁵ + frame: sorted, each block's frames are
-  // consecutive and in order.
+  // Every (block, frame) pair, as slot · 2⁶ + frame · 2 + in_front: sorted, each block's
+  // frames are consecutive and in order.
   std::vector<uint64_t> visits;
   for (size_t f = 0; f < frames.size(); ++f) {
     const PreparedFrame p = prepareFrame(fn, *frames[f], intrinsics, K, lattice.voxel_size_m, options_);
     if (!blocks[f]->culler && !blocks[f]->slots.empty())
       throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
     work.push_back({p, selectBoxFn<BlockLayout>(p.source, true, true), blocks[f]->culler.get()});
-    for (const int32_t slot : blocks[f]->slots) visits.push_back(uint64_t(slot) << 5 | f);
+    const FrameBlocks& fb = *blocks[f];
+    if (fb.in_front.size() != fb.slots.size())
+      throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
+    for (size_t i = 0; i < fb.slots.size(); ++i) visits.push_back(uint64_t(fb.slots[i]) << 6 | f << 1 | fb.in_front[i]);
   }
   std::sort(visits.begin(), visits.end());
   std::vector<size_t> first_visit;  // of each block
   for (size_t v = 0; v < visits.size(); ++v)
-    if (v == 0 || visits[v] >> 5 != visits[v - 1] >> 5) first_visit.push_back(v);
+    if (v == 0 || visits[v] >> 6 != visits[v - 1] >> 6) first_visit.push_back(v);
   first_visit.push_back(visits.size());
 
   const int64_t num_blocks = static_cast<int64_t>(first_visit.size()) - 1;
   int64_t visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 4) reduction(+ : visited, updated)
   for (int64_t i = 0; i < num_blocks; ++i) {
-    const int32_t slot = static_cast<int32_t>(visits[first_visit[static_cast<size_t>(i)]] >> 5);
+    const int32_t slot = static_cast<int32_t>(visits[first_visit[static_cast<size_t>(i)]] >> 6);
     const core::VoxelBlock& b = volume->block(slot);
     const Eigen::Vector3i first = volume->index().coords(slot) * core::kBlockSide;
     Eigen::Vector3i lo = first, hi = (first.array() + core::kBlockSide).matrix();
@@ -500,13 +506,22 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
       hi = hi.cwiseMin(crop->hi);
     }
     for (size_t v = first_visit[static_cast<size_t>(i)]; v < first_visit[static_cast<size_t>(i) + 1]; ++v) {
-      const FrameWork& w = work[visits[v] & 31];
+      const FrameWork& w = work[(visits[v] >> 1) & 31];
       SurfaceTarget target{volume, slot};
-      w.culler->visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
+      const auto box = [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
         const BlockLayout vol = blockLayout(lattice, first, b, K, &target);
         visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
         updated += all_free ? integrateFreeBox(vol, o, slo, shi) : w.box_fn(vol, w.p.view, o, slo, shi);
-      });
+      };
+      // A block in front of the band: its sub-blocks' tests would keep nearly all of them and
+      // find nearly none certainly free (real and simulated depth has scattered dropouts), so
+      // they are projected untested — the same updates, without the tests.
+      if (visits[v] & 1)
+        internal::BlockCuller::forEachSubBlock(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi) {
+          box(slo, shi, false);
+        });
+      else
+        w.culler->visitSubBlocks(lo, hi, box);
     }
   }
   const int64_t n = static_cast<int64_t>(visits.size());

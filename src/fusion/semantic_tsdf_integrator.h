@@ -44,6 +44,10 @@ class BlockCuller;
 /// The blocks of a BlockVolume one frame may update (SemanticTsdfIntegrator::allocate).
 struct FrameBlocks {
   std::vector<int32_t> slots;  ///< every block to visit, allocated
+  /// Per slot: the block is in view and certainly in front of the band (free space, or depth
+  /// missing), so the culling of its 4³ sub-blocks could only confirm it; integration projects
+  /// the whole block without testing them.
+  std::vector<uint8_t> in_front;
   size_t first_new = 0;        ///< slots from here on were allocated for this frame
   /// The frame's culling test, built once for allocation, integration and features.
   std::shared_ptr<const internal::BlockCuller> culler;

@@ -78,6 +78,7 @@ BlockCuller::Reach BlockCuller::reach(const Eigen::Vector3i& lo, const Eigen::Ve
   const bool inside = !behind && zmin >= min_depth_ + 1e-3 && std::floor(umin + 0.5) - 1 >= 0 &&
                       std::floor(umax + 0.5) + 1 <= w - 1 && std::floor(vmin + 0.5) - 1 >= 0 &&
                       std::floor(vmax + 0.5) + 1 <= h - 1;
+  r.in_view = inside;
   r.all_free = inside && all_min > zmax + slack;
   return r;
 }
