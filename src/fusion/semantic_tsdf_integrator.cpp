@@ -515,11 +515,10 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
       };
       // A block in front of the band: its sub-blocks' tests would keep nearly all of them and
       // find nearly none certainly free (real and simulated depth has scattered dropouts), so
-      // they are projected untested — the same updates, without the tests.
+      // it is projected whole — the same updates (each tile projects as in its sub-block),
+      // without the tests.
       if (visits[v] & 1)
-        internal::BlockCuller::forEachSubBlock(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi) {
-          box(slo, shi, false);
-        });
+        box(lo, hi, false);
       else
         w.culler->visitSubBlocks(lo, hi, box);
     }

@@ -147,8 +147,6 @@ void forEachTile(const Layout& vol, const ProjectionFrame& f, const Eigen::Vecto
   const Eigen::Vector3f step_x = f.R.col(0) * vs;
   const Eigen::Vector3f step_y = f.R.col(1) * vs;
   const Eigen::Vector3f step_z = f.R.col(2) * vs;
-  // Camera-frame position of the box's first voxel; tiles step from it (no per-voxel transform).
-  const Eigen::Vector3f p_base = f.R * vol.center(lo.x(), lo.y(), lo.z()).template cast<float>() + f.t;
   const int64_t origin = vol.rowStart(lo.x(), lo.y(), lo.z());
   const int64_t row = vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - origin;
   const int64_t slice = vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - origin;
@@ -157,8 +155,10 @@ void forEachTile(const Layout& vol, const ProjectionFrame& f, const Eigen::Vecto
     for (int j = lo.y(); j < hi.y(); j += kSide)
       for (int i = lo.x(); i < hi.x(); i += kSide) {
         const Eigen::Vector3i n(std::min(kSide, hi.x() - i), std::min(kSide, hi.y() - j), std::min(kSide, hi.z() - k));
-        const Eigen::Vector3f p0 = p_base + static_cast<float>(i - lo.x()) * step_x +
-                                   static_cast<float>(j - lo.y()) * step_y + static_cast<float>(k - lo.z()) * step_z;
+        // Camera-frame position of the tile's first voxel, its voxels stepped from it (no
+        // per-voxel transform). Transformed per tile, not stepped from the box's corner, so that
+        // a voxel's single-precision projection does not depend on the box it is visited in.
+        const Eigen::Vector3f p0 = f.R * vol.center(i, j, k).template cast<float>() + f.t;
         projectTile(f, p0, step_x, step_y, step_z, n, &t);
         if (t.band | t.free) visit(TileIndex{vol.rowStart(i, j, k), row, slice}, t);
       }
