@@ -7,29 +7,36 @@
 namespace semfuse::mesh {
 
 bool isWatertight(const core::TriangleMesh& mesh) {
-  // Directed edges a→b as 64-bit keys. The mesh is watertight (edge-manifold, consistently
-  // oriented) iff no directed edge occurs twice and every a→b has its twin b→a: then each
-  // undirected edge is used by exactly two triangles, once in each direction.
+  // The mesh is watertight (edge-manifold, consistently oriented) iff no directed edge a→b
+  // occurs twice and every a→b has its twin b→a: then each undirected edge is used by exactly
+  // two triangles, once in each direction. The directed edges are grouped by their first vertex
+  // (a counting sort: linear, where sorting all edges took most of the check), each vertex's
+  // few targets sorted, and every twin looked up in its vertex's list.
   const int64_t n = int64_t(mesh.vertices.size());
-  std::vector<uint64_t> edges;
-  edges.reserve(3 * mesh.triangles.size());
-  const auto key = [](uint32_t a, uint32_t b) { return (uint64_t(a) << 32) | b; };
   for (const Eigen::Vector3i& t : mesh.triangles) {
-    for (int c = 0; c < 3; ++c) {
+    for (int c = 0; c < 3; ++c)
       if (t[c] < 0 || t[c] >= n) return false;
-    }
     if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) return false;
-    for (int c = 0; c < 3; ++c) edges.push_back(key(uint32_t(t[c]), uint32_t(t[(c + 1) % 3])));
   }
-  std::sort(edges.begin(), edges.end());
-  if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return false;
-  // Every twin present, with no duplicate edges: the reversed edges, sorted, are the edges
-  // (a second sort, sequential, rather than a binary search per edge).
-  std::vector<uint64_t> twins(edges.size());
-  std::transform(edges.begin(), edges.end(), twins.begin(),
-                 [&](uint64_t e) { return key(uint32_t(e), uint32_t(e >> 32)); });
-  std::sort(twins.begin(), twins.end());
-  return twins == edges;
+  std::vector<uint32_t> first(static_cast<size_t>(n) + 1, 0);
+  for (const Eigen::Vector3i& t : mesh.triangles)
+    for (int c = 0; c < 3; ++c) ++first[static_cast<size_t>(t[c]) + 1];
+  for (size_t v = 0; v < static_cast<size_t>(n); ++v) first[v + 1] += first[v];
+  std::vector<uint32_t> target(3 * mesh.triangles.size());
+  std::vector<uint32_t> fill(first.begin(), first.end() - 1);
+  for (const Eigen::Vector3i& t : mesh.triangles)
+    for (int c = 0; c < 3; ++c) target[fill[static_cast<size_t>(t[c])]++] = uint32_t(t[(c + 1) % 3]);
+  for (size_t v = 0; v < static_cast<size_t>(n); ++v) {
+    std::sort(target.begin() + first[v], target.begin() + first[v + 1]);
+    if (std::adjacent_find(target.begin() + first[v], target.begin() + first[v + 1]) != target.begin() + first[v + 1])
+      return false;
+  }
+  for (size_t a = 0; a < static_cast<size_t>(n); ++a)
+    for (uint32_t e = first[a]; e < first[a + 1]; ++e) {
+      const uint32_t b = target[e];
+      if (!std::binary_search(target.begin() + first[b], target.begin() + first[b + 1], uint32_t(a))) return false;
+    }
+  return true;
 }
 
 double signedVolume(const core::TriangleMesh& mesh) {
