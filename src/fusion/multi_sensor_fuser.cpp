@@ -65,13 +65,20 @@ IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const core::Fr
 IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const std::vector<const core::Frame*>& frames,
                                              const core::PinholeIntrinsics& intrinsics,
                                              double stereo_baseline_m) {
+  return integrateFrames(sensor_index, frames, intrinsics, stereo_baseline_m, {});
+}
+
+IntegrationStats MultiSensorFuser::integrateFrames(size_t sensor_index, const std::vector<const core::Frame*>& frames,
+                                                   const core::PinholeIntrinsics& intrinsics, double stereo_baseline_m,
+                                                   const std::vector<std::shared_ptr<const internal::DepthTiles>>& tiles) {
   if (sensor_index >= names_.size())
     throw std::out_of_range("MultiSensorFuser::integrate: no sensor " + std::to_string(sensor_index));
   if (frames.empty()) return {};
   core::BlockVolume& volume = blocks_[sensor_index];
   const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
   std::vector<FrameBlocks> blocks;
-  for (const core::Frame* frame : frames) blocks.push_back(integrator_.allocate(*frame, intrinsics, &volume, crop));
+  for (size_t f = 0; f < frames.size(); ++f)
+    blocks.push_back(integrator_.allocate(*frames[f], intrinsics, &volume, crop, f < tiles.size() ? tiles[f] : nullptr));
   invalidateDense();
   std::vector<const FrameBlocks*> block_lists;
   for (const FrameBlocks& b : blocks) block_lists.push_back(&b);
@@ -95,28 +102,40 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   // decoding) costs more than integrating. At most that many frames are held, so memory stays
   // bounded for any sequence length.
   const size_t ahead = kFrameBatch + std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
+  // The culling's depth tiles are built beside the decoding too: on the integration's serial
+  // path they left a core idle.
   const core::FrameParts parts = core::FrameParts::forFusion(features_);
-  std::deque<std::future<core::Frame>> next;
+  struct Loaded {
+    core::Frame frame;
+    std::shared_ptr<const internal::DepthTiles> tiles;
+  };
+  std::deque<std::future<Loaded>> next;
   size_t launched = 0;
   const auto launch = [&] {
     while (launched < used && next.size() < ahead) {
-      next.push_back(std::async(std::launch::async, [&stream, parts, i = first + launched * frame_step] {
-        return stream.load(i, parts);
+      next.push_back(std::async(std::launch::async, [this, &stream, parts, i = first + launched * frame_step] {
+        Loaded l{stream.load(i, parts), nullptr};
+        l.tiles = integrator_.depthTiles(l.frame);
+        return l;
       }));
       ++launched;
     }
   };
   launch();
   for (size_t n = 0; n < used;) {
-    std::vector<core::Frame> batch;
+    std::vector<Loaded> batch;
     while (batch.size() < kFrameBatch && n + batch.size() < used) {
       batch.push_back(next.front().get());
       next.pop_front();
       launch();
     }
     std::vector<const core::Frame*> frames;
-    for (const core::Frame& f : batch) frames.push_back(&f);
-    integrate(sensor_index, frames, stream.info().intrinsics, stream.info().stereo_baseline_m);
+    std::vector<std::shared_ptr<const internal::DepthTiles>> tiles;
+    for (const Loaded& l : batch) {
+      frames.push_back(&l.frame);
+      tiles.push_back(l.tiles);
+    }
+    integrateFrames(sensor_index, frames, stream.info().intrinsics, stream.info().stereo_baseline_m, tiles);
     for (size_t f = 0; f < batch.size(); ++f)
       if (progress) progress(++n, used);
   }

@@ -353,8 +353,14 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   return {num_blocks, processed, visited, updated};
 }
 
+std::shared_ptr<const internal::DepthTiles> SemanticTsdfIntegrator::depthTiles(const core::Frame& frame) const {
+  return std::make_shared<const internal::DepthTiles>(frame.depth_m, internal::minDepth(options_),
+                                                      internal::maxDepth(options_));
+}
+
 FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
-                                             core::BlockVolume* volume, const VoxelBox* crop) const {
+                                             core::BlockVolume* volume, const VoxelBox* crop,
+                                             std::shared_ptr<const internal::DepthTiles> tiles) const {
   const char* fn = "SemanticTsdfIntegrator::allocate";
   if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
   const core::VoxelLattice& lattice = volume->lattice();
@@ -364,8 +370,9 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
   out.first_new = volume->numBlocks();
 
   const core::Grid lgrid = internal::latticeGrid(lattice);
-  out.culler = std::make_shared<const internal::BlockCuller>(lgrid, frame.depth_m, intrinsics, p.T_camera_world, band,
-                                                             p.view.camera.min_depth, p.view.camera.max_depth, /*need_free=*/true);
+  if (!tiles) tiles = depthTiles(frame);
+  out.culler = std::make_shared<const internal::BlockCuller>(lgrid, std::move(tiles), intrinsics, p.T_camera_world,
+                                                             band, p.view.camera.min_depth, /*need_free=*/true);
   const internal::BlockCuller& culler = *out.culler;
   // The frustum up to the farthest valid depth (plus the band), as a box of lattice voxels.
   const float far = culler.farthestDepth();

@@ -39,6 +39,7 @@ struct VoxelBox {
 
 namespace internal {
 class BlockCuller;
+class DepthTiles;
 }
 
 /// The blocks of a BlockVolume one frame may update (SemanticTsdfIntegrator::allocate).
@@ -87,8 +88,13 @@ class SemanticTsdfIntegrator {
   /// free space, by the same conservative culling); nothing outside `crop` when given. Throws
   /// std::invalid_argument naming the memory held when the new blocks (with surface tiers
   /// wherever the band may reach) might not fit in the available memory.
+  /// `tiles`: the frame's depthTiles(), when built already.
   FrameBlocks allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
-                       core::BlockVolume* volume, const VoxelBox* crop = nullptr) const;
+                       core::BlockVolume* volume, const VoxelBox* crop = nullptr,
+                       std::shared_ptr<const internal::DepthTiles> tiles = nullptr) const;
+  /// The min/max depth tiles of `frame` that allocate() culls with: threads that decode frames
+  /// build them there, off the integration's serial path.
+  std::shared_ptr<const internal::DepthTiles> depthTiles(const core::Frame& frame) const;
   /// Step 2: the same updates as the dense integrate(), into the blocks `blocks`, giving a
   /// block its surface tier when a band voxel first lands in it (then
   /// BlockVolume::releaseUnused drops the blocks the frame did not touch).

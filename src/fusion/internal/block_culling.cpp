@@ -9,7 +9,13 @@ namespace semfuse::fusion::internal {
 BlockCuller::BlockCuller(const core::Grid& grid, const core::DepthImage& depth_m,
                          const core::PinholeIntrinsics& K, const core::RigidTransform& T_camera_world,
                          float band_m, float min_depth_m, float max_depth_m, bool need_free)
-    : grid_(grid), K_(K), tiles_(depth_m, min_depth_m, max_depth_m),
+    : BlockCuller(grid, std::make_shared<const DepthTiles>(depth_m, min_depth_m, max_depth_m), K, T_camera_world,
+                  band_m, min_depth_m, need_free) {}
+
+BlockCuller::BlockCuller(const core::Grid& grid, std::shared_ptr<const DepthTiles> tiles,
+                         const core::PinholeIntrinsics& K, const core::RigidTransform& T_camera_world,
+                         float band_m, float min_depth_m, bool need_free)
+    : grid_(grid), K_(K), tiles_(std::move(tiles)),
       nb_((grid.dims.array() + kBlock - 1) / kBlock), band_(band_m), min_depth_(min_depth_m),
       need_free_(need_free) {
   const Eigen::Matrix3d& R = T_camera_world.rotation();
@@ -68,7 +74,7 @@ BlockCuller::Reach BlockCuller::reach(const Eigen::Vector3i& lo, const Eigen::Ve
     if (u0 > u1 || v0 > v1) return {};
   }
   float dmin, dmax, all_min;
-  if (!tiles_.range(u0, v0, u1, v1, &dmin, &dmax, &all_min)) return {};
+  if (!tiles_->range(u0, v0, u1, v1, &dmin, &dmax, &all_min)) return {};
   const double slack = band_ + 1e-3;  // single-precision voxel loops, see above
   Reach r;
   r.band = zmax >= dmin - slack && zmin <= dmax + slack;

@@ -11,6 +11,8 @@
 
 #include <Eigen/Core>
 
+#include <memory>
+
 namespace semfuse::fusion::internal {
 
 /// A grid whose voxel centres are the lattice's: the culler reads only centres, so it serves
@@ -44,10 +46,14 @@ class BlockCuller {
   BlockCuller(const core::Grid& grid, const core::DepthImage& depth_m,
               const core::PinholeIntrinsics& K, const core::RigidTransform& T_camera_world,
               float band_m, float min_depth_m, float max_depth_m, bool need_free);
+  /// The same with the frame's tiles built already (DepthTiles of its depth, depth limits
+  /// [min_depth_m, max depth]).
+  BlockCuller(const core::Grid& grid, std::shared_ptr<const DepthTiles> tiles, const core::PinholeIntrinsics& K,
+              const core::RigidTransform& T_camera_world, float band_m, float min_depth_m, bool need_free);
 
   int64_t numBlocks() const { return int64_t(nb_.x()) * nb_.y() * nb_.z(); }
   /// The largest valid depth of the frame (0 without any).
-  float farthestDepth() const { return tiles_.farthest(); }
+  float farthestDepth() const { return tiles_->farthest(); }
 
   /// Calls visit(lo, hi, all_free) for each 4³ sub-block [lo, hi) of block `b` of the grid that
   /// may be updated (all_free: Reach::all_free). Returns false (visiting nothing) when the whole
@@ -99,7 +105,7 @@ class BlockCuller {
   core::Grid grid_;
   core::PinholeIntrinsics K_;
   double T_[12];
-  DepthTiles tiles_;
+  std::shared_ptr<const DepthTiles> tiles_;
   Eigen::Vector3i nb_;
   double band_, min_depth_;
   bool need_free_;

@@ -29,6 +29,12 @@ struct ProjectionFrame {
   Eigen::Vector3f t = Eigen::Vector3f::Zero();
 };
 
+/// The valid depth range of `options`, in metres, as the voxel loops and the culling read it.
+inline float minDepth(const IntegratorOptions& options) { return static_cast<float>(std::max(options.min_depth_m, 1e-6)); }
+inline float maxDepth(const IntegratorOptions& options) {
+  return options.max_depth_m > 0 ? static_cast<float>(options.max_depth_m) : std::numeric_limits<float>::max();
+}
+
 /// The projection of `frame` (its depth image already checked to be K's size) for voxels of
 /// `voxel_size_m`, with the depth limits and band of `options`.
 inline ProjectionFrame projectionFrame(const core::Frame& frame, const core::PinholeIntrinsics& K,
@@ -42,8 +48,8 @@ inline ProjectionFrame projectionFrame(const core::Frame& frame, const core::Pin
   f.fy = static_cast<float>(K.fy);
   f.cx = static_cast<float>(K.cx);
   f.cy = static_cast<float>(K.cy);
-  f.min_depth = static_cast<float>(std::max(options.min_depth_m, 1e-6));
-  f.max_depth = options.max_depth_m > 0 ? static_cast<float>(options.max_depth_m) : std::numeric_limits<float>::max();
+  f.min_depth = minDepth(options);
+  f.max_depth = maxDepth(options);
   f.band = static_cast<float>(options.band_voxels * voxel_size_m);
   f.R = T_camera_world.rotation().cast<float>();
   f.t = T_camera_world.translation().cast<float>();
