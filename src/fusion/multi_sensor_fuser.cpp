@@ -74,11 +74,21 @@ IntegrationStats MultiSensorFuser::integrateFrames(size_t sensor_index, const st
   if (sensor_index >= names_.size())
     throw std::out_of_range("MultiSensorFuser::integrate: no sensor " + std::to_string(sensor_index));
   if (frames.empty()) return {};
+  if (frames.size() > SemanticTsdfIntegrator::kMaxFrameBatch)
+    throw std::invalid_argument("MultiSensorFuser::integrate: at most " +
+                                std::to_string(SemanticTsdfIntegrator::kMaxFrameBatch) + " frames at once, got " +
+                                std::to_string(frames.size()));
   core::BlockVolume& volume = blocks_[sensor_index];
   const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
   std::vector<FrameBlocks> blocks;
-  for (size_t f = 0; f < frames.size(); ++f)
-    blocks.push_back(integrator_.allocate(*frames[f], intrinsics, &volume, crop, f < tiles.size() ? tiles[f] : nullptr));
+  const size_t first_new = volume.numBlocks();
+  try {
+    for (size_t f = 0; f < frames.size(); ++f)
+      blocks.push_back(integrator_.allocate(*frames[f], intrinsics, &volume, crop, f < tiles.size() ? tiles[f] : nullptr));
+  } catch (...) {
+    volume.releaseUnused(first_new);  // a later frame of the batch failed: no empty blocks left behind
+    throw;
+  }
   invalidateDense();
   std::vector<const FrameBlocks*> block_lists;
   for (const FrameBlocks& b : blocks) block_lists.push_back(&b);

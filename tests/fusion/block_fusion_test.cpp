@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
 
 namespace semfuse::fusion {
 namespace {
@@ -197,6 +198,28 @@ TEST(BlockFusion, FramesIntegratedTogetherEqualFramesOneByOne) {
   // Carving reached the surface blocks: the batches were tested on the tricky path.
   const core::TsdfVolume tsdf = a.tsdf(box);
   EXPECT_GT(std::count_if(tsdf.tsdf.begin(), tsdf.tsdf.end(), [](float d) { return d > 0.039f; }), 1000);
+}
+
+// A batch whose later frame is rejected leaves the volume as it was: no empty blocks from the
+// frames allocated before it.
+TEST(BlockFusion, ABatchWithABadFrameLeavesNoBlocksBehind) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::VoxelLattice lattice{{0.013, -0.007, 0.002}, 0.02};
+  auto frames = boxViews(K, 3);
+  MultiSensorFuser fuser(lattice, kLabels, {"cam"});
+  fuser.integrate(0, frames[0], K);
+  const size_t before = fuser.blocks(0).numBlocks();
+  frames[2].labels(3, 4) = kLabels;  // classes are 0 … K − 2
+  try {
+    fuser.integrate(0, {&frames[1], &frames[2]}, K);
+    FAIL() << "a label beyond the classes was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("class " + std::to_string(kLabels)), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(fuser.blocks(0).numBlocks(), before);
+  std::vector<const core::Frame*> too_many(SemanticTsdfIntegrator::kMaxFrameBatch + 1, &frames[0]);
+  EXPECT_THROW(fuser.integrate(0, too_many, K), std::invalid_argument);
+  EXPECT_EQ(fuser.blocks(0).numBlocks(), before);
 }
 
 // `fuse` and `reconstruct` combine the sensors straight from their blocks; the dense copies are
