@@ -486,12 +486,10 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
   std::vector<uint64_t> visits;
   for (size_t f = 0; f < frames.size(); ++f) {
     const PreparedFrame p = prepareFrame(fn, *frames[f], intrinsics, K, lattice.voxel_size_m, options_);
-    if (!blocks[f]->culler && !blocks[f]->slots.empty())
-      throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
-    work.push_back({p, selectBoxFn<BlockLayout>(p.source, true, true), blocks[f]->culler.get()});
     const FrameBlocks& fb = *blocks[f];
-    if (fb.in_front.size() != fb.slots.size())
+    if ((!fb.culler && !fb.slots.empty()) || fb.in_front.size() != fb.slots.size())
       throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
+    work.push_back({p, selectBoxFn<BlockLayout>(p.source, true, true), fb.culler.get()});
     for (size_t i = 0; i < fb.slots.size(); ++i) visits.push_back(uint64_t(fb.slots[i]) << 6 | f << 1 | fb.in_front[i]);
   }
   std::sort(visits.begin(), visits.end());

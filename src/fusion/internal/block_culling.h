@@ -74,23 +74,13 @@ class BlockCuller {
   void visitSubBlocks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Visit&& visit) const {
     // Second level: the footprint of a 4³ sub-block is much tighter (surfaces seen at grazing
     // angles span a wide depth range under a whole block's footprint).
-    forEachSubBlock(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi) {
-      const Reach r = reach(slo, shi);
-      if (r.band || (need_free_ && r.free)) visit(slo, shi, need_free_ && r.all_free);
-    });
-  }
-
-  /// Calls visit(lo, hi) for each 4³ sub-block [lo, hi) of the block [lo, hi), untested. The
-  /// voxel loops step from a box's first voxel in single precision, so a voxel's projection
-  /// depends on the box it is visited in: whoever must match visitSubBlocks bit for bit visits
-  /// these boxes.
-  template <typename Visit>
-  static void forEachSubBlock(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Visit&& visit) {
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3i off((c & 1) * kSubBlock, ((c >> 1) & 1) * kSubBlock, ((c >> 2) & 1) * kSubBlock);
       const Eigen::Vector3i slo = lo + off;
       const Eigen::Vector3i shi = (slo.array() + kSubBlock).min(hi.array());
-      if ((slo.array() < shi.array()).all()) visit(slo, shi);
+      if ((slo.array() >= shi.array()).any()) continue;
+      const Reach r = reach(slo, shi);
+      if (r.band || (need_free_ && r.free)) visit(slo, shi, need_free_ && r.all_free);
     }
   }
 
