@@ -228,7 +228,9 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
   const int64_t num_blocks = culler.numBlocks();
 #pragma omp parallel for schedule(dynamic, 8)
   for (int64_t b = 0; b < num_blocks; ++b)
-    culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, bool) { f.accumulate(out, lo, hi); });
+    culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, internal::BlockCuller::Update) {
+      f.accumulate(out, lo, hi);
+    });
 }
 
 void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntrinsics& K, double stereo_baseline_m,
@@ -252,9 +254,10 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
       hi = hi.cwiseMin(crop->hi);
     }
     const BlockFeatureLayout out{&lattice, first, b.features.get(), nullptr, b.ncc_count.get()};
-    culler.visitSubBlocks(lo, hi, [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool) {
-      f.accumulate(out, slo, shi);
-    });
+    culler.visitSubBlocks(lo, hi,
+                          [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, internal::BlockCuller::Update) {
+                            f.accumulate(out, slo, shi);
+                          });
   }
 }
 

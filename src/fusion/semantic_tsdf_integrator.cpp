@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -99,12 +100,57 @@ struct BandOptions {
 };
 
 /// IntegratorOptions::carve_free_space: a voxel of a surface block seen in front of the band
-/// takes the truncated +δ into its TSDF average.
+/// takes the truncated +δ into its TSDF average. The multiply-add is spelled out so that the
+/// row-wise update below rounds as this one.
 template <typename Layout>
 inline void carve(const Layout& vol, const BandOptions& o, int64_t idx) {
   const float w = vol.weight[idx];
-  vol.tsdf[idx] = (vol.tsdf[idx] * w + o.band) / (w + 1.f);
+  vol.tsdf[idx] = std::fma(vol.tsdf[idx], w, o.band) / (w + 1.f);
   vol.weight[idx] = w + 1.f;
+}
+
+/// Applies row(lanes, r, first) to each of the tile's 16 rows of four lanes (contiguous in every
+/// layout) that holds a lane of `lanes`: `first` is the storage index of the row's first lane,
+/// bit i of `lanes` the row's lane i. Most free-space tiles have nearly every lane set, and the
+/// per-lane loops spent their time on the bit scans and the index arithmetic, not the updates.
+template <typename Row>
+inline void forEachRow(const internal::TileIndex& at, uint64_t lanes, Row&& row) {
+  for (int r = 0; r < 16; ++r) {
+    const uint32_t bits = static_cast<uint32_t>(lanes >> (4 * r)) & 0xFu;
+    if (bits) row(bits, at.first + (r & 3) * at.row + (r >> 2) * at.slice);
+  }
+}
+
+/// Bit i of the row's four bits, as a 0/1 integer and float each: the row-wise updates add
+/// them (all four lanes in one vector operation) instead of branching per lane.
+struct RowBits {
+  uint32_t on[16][4];
+  float weight[16][4];
+  constexpr RowBits() : on(), weight() {
+    for (int b = 0; b < 16; ++b)
+      for (int i = 0; i < 4; ++i) {
+        on[b][i] = (b >> i) & 1;
+        weight[b][i] = static_cast<float>((b >> i) & 1);
+      }
+  }
+};
+inline constexpr RowBits kRowBits;
+
+/// carve() for each lane in `lanes`, four lanes of a row at once.
+template <typename Layout>
+inline void carveLanes(const Layout& vol, const BandOptions& o, const internal::TileIndex& at, uint64_t lanes) {
+  forEachRow(at, lanes, [&](uint32_t bits, int64_t first) {
+    float* tsdf = vol.tsdf + first;
+    float* weight = vol.weight + first;
+    const uint32_t* on = kRowBits.on[bits];
+    const float* add = kRowBits.weight[bits];
+    for (int i = 0; i < 4; ++i) {
+      const float w = weight[i];
+      const float carved = std::fma(tsdf[i], w, o.band) / (w + 1.f);
+      tsdf[i] = on[i] ? carved : tsdf[i];
+      weight[i] = w + add[i];
+    }
+  });
 }
 
 /// Free-space lanes `free` of the tile at `at`: carved where the block has a surface tier,
@@ -121,24 +167,21 @@ inline void carveFree(const Layout& vol, const BandOptions& o, const internal::T
     }
   }
   if (!vol.tsdf) return;  // plain semantic fusion: no TSDF to carve
-  for (uint64_t m = free; m; m &= m - 1) carve(vol, o, at(__builtin_ctzll(m)));
+  carveLanes(vol, o, at, free);
 }
 
-/// Counts one observation for each lane in `lanes`, by rows of four lanes (contiguous in every
-/// layout): most tiles are free space with every lane set, and the per-lane loop spent its time
-/// on the bit scan and index arithmetic, not on the additions.
+/// Counts one observation for each lane in `lanes`.
 template <typename Layout>
 inline void countLanes(const Layout& vol, const internal::TileIndex& at, uint64_t lanes) {
-  for (int r = 0; r < 16; ++r) {
-    const uint32_t row = static_cast<uint32_t>(lanes >> (4 * r)) & 0xFu;
-    if (!row) continue;
-    uint32_t* c = vol.count + at.first + (r & 3) * at.row + (r >> 2) * at.slice;
-    if (row == 0xFu) {
-      for (int i = 0; i < 4; ++i) ++c[i];
-    } else {
-      for (uint32_t m = row; m; m &= m - 1) ++c[__builtin_ctz(m)];
-    }
-  }
+  forEachRow(at, lanes, [&](uint32_t bits, int64_t first) {
+    // As one four-lane vector (GCC does not vectorise the four-lane loop itself).
+    typedef uint32_t Lanes4 __attribute__((vector_size(16)));
+    Lanes4 c, on;
+    std::memcpy(&c, vol.count + first, sizeof c);
+    std::memcpy(&on, kRowBits.on[bits], sizeof on);
+    c += on;
+    std::memcpy(vol.count + first, &c, sizeof c);
+  });
 }
 
 /// Gives the block of `vol` its surface tier and carves the free-space lanes seen before.
@@ -146,9 +189,20 @@ inline void attachSurface(BlockLayout* vol, const BandOptions& o) {
   SurfaceTarget& t = *vol->target;
   t.volume->allocateSurface(t.slot);
   *vol = blockLayout(*vol->lattice, vol->first, t.volume->block(t.slot), o.K, &t);
-  for (int p = 0; p < t.pending; ++p)
-    for (uint64_t m = t.free[p]; m; m &= m - 1) carve(*vol, o, t.at[p](__builtin_ctzll(m)));
+  for (int p = 0; p < t.pending; ++p) carveLanes(*vol, o, t.at[p], t.free[p]);
   t.pending = 0;
+}
+
+/// The free-space observation for the lanes `free` of the tile at `at` (carved into the TSDF
+/// where there is one); returns their number.
+template <bool kTsdf, typename Layout>
+inline int64_t integrateFreeLanes(const Layout& vol, const BandOptions& o, const internal::TileIndex& at,
+                                  uint64_t free) {
+  if constexpr (Layout::kStoresFree)
+    for (uint64_t m = free; m; m &= m - 1) vol.data_term[at(__builtin_ctzll(m)) * vol.stride + o.K - 1] -= o.free_cost;
+  countLanes(vol, at, free);
+  if constexpr (kTsdf) carveFree(vol, o, at, free);
+  return __builtin_popcountll(free);
 }
 
 /// Updates the voxels [lo, hi) (in the layout's voxel coordinates) for one frame. Templated on
@@ -196,14 +250,24 @@ int64_t integrateBox(const Layout& layout, const FrameView& f, const BandOptions
     }
     updated += __builtin_popcountll(t.band);
     if constexpr (kSemantic) {  // plain TSDF: free space is not recorded
-      if constexpr (Layout::kStoresFree)
-        for (uint64_t m = t.free; m; m &= m - 1)
-          vol.data_term[at(__builtin_ctzll(m)) * vol.stride + free_label] -= o.free_cost;
-      countLanes(vol, at, t.band | t.free);
-      if constexpr (kTsdf) carveFree(vol, o, at, t.free);
-      updated += __builtin_popcountll(t.free);
+      countLanes(vol, at, t.band);
+      updated += integrateFreeLanes<kTsdf>(vol, o, at, t.free);
     }
   });
+  return updated;
+}
+
+/// The update of a box in front of the band (BlockCuller::Update::kFrontOfBand): the free-space
+/// observation for each voxel whose pixel holds valid depth, which is what integrateBox gives it
+/// (none can reach the band), found without reading the depth.
+template <typename Layout>
+int64_t integrateFrontBox(const Layout& vol, const FrameView& f, const BandOptions& o, const Eigen::Vector3i& lo,
+                          const Eigen::Vector3i& hi) {
+  int64_t updated = 0;
+  internal::forEachTile<internal::FreeTile>(vol, f.camera, lo, hi,
+                                            [&](const internal::TileIndex& at, const internal::FreeTile& t) {
+                                              updated += integrateFreeLanes<true>(vol, o, at, t.free);
+                                            });
   return updated;
 }
 
@@ -259,6 +323,20 @@ BoxFn<Layout> selectBoxFn(LabelSource source, bool semantic, bool tsdf) {
     case LabelSource::kUniform: break;
   }
   return selectForSource<Layout, LabelSource::kUniform>(semantic, tsdf);
+}
+
+using Update = internal::BlockCuller::Update;
+
+/// The update of a box the culler let through, by what it found (BlockCuller::Update).
+template <typename Layout>
+int64_t integrateSubBox(Update update, BoxFn<Layout> box_fn, const Layout& vol, const FrameView& f,
+                        const BandOptions& o, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+  switch (update) {
+    case Update::kAllFree: return integrateFreeBox(vol, o, lo, hi);
+    case Update::kFrontOfBand: return integrateFrontBox(vol, f, o, lo, hi);
+    case Update::kProject: break;
+  }
+  return box_fn(vol, f, o, lo, hi);
 }
 
 }  // namespace
@@ -328,7 +406,7 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
     throw std::invalid_argument(std::string(fn) + ": carving free space into the TSDF needs voxel blocks "
                                 "(MultiSensorFuser); set IntegratorOptions::carve_free_space = false for dense volumes");
   const float band = static_cast<float>(bandMetres(grid.voxel_size_m));
-  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, grid.voxel_size_m, options_);
+  PreparedFrame p = prepareFrame(fn, frame, intrinsics, K, grid.voxel_size_m, options_);
   const BandOptions o{K, band, 1.f / band, options_.free_space_cost, options_.carve_free_space};
   const DenseLayout vol{&grid,
                         semantic ? semantic->data_term.data() : nullptr,
@@ -341,13 +419,14 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
 
   const internal::BlockCuller culler(grid, frame.depth_m, intrinsics, p.T_camera_world, band,
                                      p.view.camera.min_depth, p.view.camera.max_depth, /*need_free=*/semantic != nullptr);
+  p.view.camera.valid_bits = culler.tiles().validBits();
   const int64_t num_blocks = culler.numBlocks();
   int64_t processed = 0, visited = 0, updated = 0;
 #pragma omp parallel for schedule(dynamic, 8) reduction(+ : processed, visited, updated)
   for (int64_t b = 0; b < num_blocks; ++b) {
-    processed += culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, bool all_free) {
+    processed += culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Update update) {
       visited += int64_t(hi.x() - lo.x()) * (hi.y() - lo.y()) * (hi.z() - lo.z());
-      updated += all_free ? integrateFreeBox(vol, o, lo, hi) : box_fn(vol, p.view, o, lo, hi);
+      updated += integrateSubBox(update, box_fn, vol, p.view, o, lo, hi);
     });
   }
   return {num_blocks, processed, visited, updated};
@@ -485,10 +564,11 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
   // frames are consecutive and in order.
   std::vector<uint64_t> visits;
   for (size_t f = 0; f < frames.size(); ++f) {
-    const PreparedFrame p = prepareFrame(fn, *frames[f], intrinsics, K, lattice.voxel_size_m, options_);
+    PreparedFrame p = prepareFrame(fn, *frames[f], intrinsics, K, lattice.voxel_size_m, options_);
     const FrameBlocks& fb = *blocks[f];
     if ((!fb.culler && !fb.slots.empty()) || fb.in_front.size() != fb.slots.size())
       throw std::invalid_argument(std::string(fn) + ": the blocks were not allocated for this frame");
+    if (fb.culler) p.view.camera.valid_bits = fb.culler->tiles().validBits();
     work.push_back({p, selectBoxFn<BlockLayout>(p.source, true, true), fb.culler.get()});
     for (size_t i = 0; i < fb.slots.size(); ++i) visits.push_back(uint64_t(fb.slots[i]) << 6 | f << 1 | fb.in_front[i]);
   }
@@ -513,17 +593,17 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
     for (size_t v = first_visit[static_cast<size_t>(i)]; v < first_visit[static_cast<size_t>(i) + 1]; ++v) {
       const FrameWork& w = work[(visits[v] >> 1) & 31];
       SurfaceTarget target{volume, slot};
-      const auto box = [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, bool all_free) {
+      const auto box = [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, Update update) {
         const BlockLayout vol = blockLayout(lattice, first, b, K, &target);
         visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
-        updated += all_free ? integrateFreeBox(vol, o, slo, shi) : w.box_fn(vol, w.p.view, o, slo, shi);
+        updated += integrateSubBox(update, w.box_fn, vol, w.p.view, o, slo, shi);
       };
       // A block in front of the band: its sub-blocks' tests would keep nearly all of them and
       // find nearly none certainly free (real and simulated depth has scattered dropouts), so
-      // it is projected whole — the same updates (each tile projects as in its sub-block),
+      // it is updated whole — the same updates (each tile projects as in its sub-block),
       // without the tests.
       if (visits[v] & 1)
-        box(lo, hi, false);
+        box(lo, hi, Update::kFrontOfBand);
       else
         w.culler->visitSubBlocks(lo, hi, box);
     }

@@ -70,6 +70,26 @@ TEST(DepthTiles, FinestTilesHoldTheirPixelsExactExtremes) {
   }
 }
 
+TEST(DepthTiles, ValidBitsMarkExactlyThePixelsWithValidDepth) {
+  // Pixel counts that are not multiples of 32: the last word is partial.
+  for (const auto& [w, h] : {std::pair{640, 480}, std::pair{37, 22}, std::pair{5, 3}}) {
+    const core::DepthImage d = noisyDepth(w, h, static_cast<uint32_t>(w + h));
+    const DepthTiles tiles(d, 0.5f, 4.5f);
+    const uint32_t* bits = tiles.validBits();
+    int64_t valid = 0, wrong = 0;
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const int64_t p = int64_t(v) * w + u;
+        const bool expected = d(u, v) >= 0.5f && d(u, v) <= 4.5f;
+        valid += expected;
+        wrong += expected != bool((bits[p >> 5] >> (p & 31)) & 1u);
+      }
+    EXPECT_EQ(wrong, 0) << w << "x" << h;
+    EXPECT_GT(valid, 0);
+    EXPECT_LT(valid, int64_t(w) * h);  // the image has invalid pixels too
+  }
+}
+
 TEST(DepthTiles, AnyRectanglesRangeContainsItsValidDepths) {
   const int w = 200, h = 150;
   core::DepthImage d = noisyDepth(w, h, 3);

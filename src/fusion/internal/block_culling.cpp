@@ -40,27 +40,30 @@ BlockCuller::Reach BlockCuller::reach(const Eigen::Vector3i& lo, const Eigen::Ve
   const Eigen::Vector3d ex = Eigen::Vector3d(T[0], T[4], T[8]) * (vs * (hi.x() - 1 - lo.x()));
   const Eigen::Vector3d ey = Eigen::Vector3d(T[1], T[5], T[9]) * (vs * (hi.y() - 1 - lo.y()));
   const Eigen::Vector3d ez = Eigen::Vector3d(T[2], T[6], T[10]) * (vs * (hi.z() - 1 - lo.z()));
-  double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
-  double umin = zmin, umax = -zmin, vmin = zmin, vmax = -zmin;
-  bool behind = false;
+  // The eight corners side by side, without branches, so that the loop vectorises (one
+  // 8-wide vector of doubles per coordinate); corners before the near limit take no part in the
+  // footprint.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double fx = K_.fx, fy = K_.fy, cx = K_.cx, cy = K_.cy, near = min_depth_;
+  double zmin = kInf, zmax = -kInf, umin = kInf, umax = -kInf, vmin = kInf, vmax = -kInf;
+  int behind = 0;
+#pragma omp simd reduction(min : zmin, umin, vmin) reduction(max : zmax, umax, vmax) reduction(| : behind)
   for (int c = 0; c < 8; ++c) {
-    Eigen::Vector3d q = c0;
-    if (c & 1) q += ex;
-    if (c & 2) q += ey;
-    if (c & 4) q += ez;
-    const double x = q.x(), y = q.y(), z = q.z();
-    zmin = std::min(zmin, z);
-    zmax = std::max(zmax, z);
-    if (z < min_depth_) {
-      behind = true;
-      continue;
-    }
-    const double inv_z = 1.0 / z;
-    const double u = K_.fx * x * inv_z + K_.cx, v = K_.fy * y * inv_z + K_.cy;
-    umin = std::min(umin, u);
-    umax = std::max(umax, u);
-    vmin = std::min(vmin, v);
-    vmax = std::max(vmax, v);
+    const double bx = c & 1, by = (c >> 1) & 1, bz = (c >> 2) & 1;
+    // Adding the zero steps is exact: the same corners as stepping along the edges.
+    const double x = c0.x() + bx * ex.x() + by * ey.x() + bz * ez.x();
+    const double y = c0.y() + bx * ex.y() + by * ey.y() + bz * ez.y();
+    const double z = c0.z() + bx * ex.z() + by * ey.z() + bz * ez.z();
+    zmin = z < zmin ? z : zmin;
+    zmax = z > zmax ? z : zmax;
+    const bool in_front = z >= near;
+    behind |= !in_front;
+    const double inv_z = 1.0 / (in_front ? z : 1.0);
+    const double u = fx * x * inv_z + cx, v = fy * y * inv_z + cy;
+    umin = in_front && u < umin ? u : umin;
+    umax = in_front && u > umax ? u : umax;
+    vmin = in_front && v < vmin ? v : vmin;
+    vmax = in_front && v > vmax ? v : vmax;
   }
   if (zmax < min_depth_) return {};
   const int w = K_.width, h = K_.height;

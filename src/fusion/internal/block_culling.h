@@ -40,6 +40,11 @@ class BlockCuller {
     bool in_view = false;
   };
 
+  /// How the voxels of a box that may be updated are: projected and tested one by one
+  /// (kProject); each free space if its pixel holds valid depth, since none can reach the band
+  /// (kFrontOfBand: Reach::in_view without Reach::band); or all free space (kAllFree).
+  enum class Update { kProject, kFrontOfBand, kAllFree };
+
   /// `grid` gives the voxel centres (any integer voxel coordinates, so a grid with the fusion
   /// lattice's origin serves blocks anywhere) and, for visitBlock, the dims.
   /// `need_free`: voxels in front of the band are updates too (the semantic data term).
@@ -55,9 +60,9 @@ class BlockCuller {
   /// The largest valid depth of the frame (0 without any).
   float farthestDepth() const { return tiles_->farthest(); }
 
-  /// Calls visit(lo, hi, all_free) for each 4³ sub-block [lo, hi) of block `b` of the grid that
-  /// may be updated (all_free: Reach::all_free). Returns false (visiting nothing) when the whole
-  /// block is culled. Thread-safe.
+  /// Calls visit(lo, hi, update) for each 4³ sub-block [lo, hi) of block `b` of the grid that
+  /// may be updated (update: an Update). Returns false (visiting nothing) when the whole block
+  /// is culled. Thread-safe.
   template <typename Visit>
   bool visitBlock(int64_t b, Visit&& visit) const {
     const Eigen::Vector3i bc(static_cast<int>(b % nb_.x()), static_cast<int>((b / nb_.x()) % nb_.y()),
@@ -69,7 +74,7 @@ class BlockCuller {
     return true;
   }
 
-  /// Calls visit(lo, hi, all_free) for each 4³ sub-block of the block [lo, hi) that may be updated.
+  /// Calls visit(lo, hi, update) for each 4³ sub-block of the block [lo, hi) that may be updated.
   template <typename Visit>
   void visitSubBlocks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Visit&& visit) const {
     // Second level: the footprint of a 4³ sub-block is much tighter (surfaces seen at grazing
@@ -80,7 +85,7 @@ class BlockCuller {
       const Eigen::Vector3i shi = (slo.array() + kSubBlock).min(hi.array());
       if ((slo.array() >= shi.array()).any()) continue;
       const Reach r = reach(slo, shi);
-      if (r.band || (need_free_ && r.free)) visit(slo, shi, need_free_ && r.all_free);
+      if (r.band || (need_free_ && r.free)) visit(slo, shi, update(r));
     }
   }
 
@@ -89,6 +94,15 @@ class BlockCuller {
     const Reach r = reach(lo, hi);
     return r.band || (need_free_ && r.free);
   }
+  /// How a box of that reach is updated (free space counts only with need_free).
+  Update update(const Reach& r) const {
+    if (!need_free_) return Update::kProject;
+    if (r.all_free) return Update::kAllFree;
+    return !r.band && r.in_view ? Update::kFrontOfBand : Update::kProject;
+  }
+
+  /// The frame's depth tiles.
+  const DepthTiles& tiles() const { return *tiles_; }
 
  private:
 

@@ -4,6 +4,7 @@
 #include "core/image.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -49,6 +50,9 @@ class DepthTiles {
   /// The largest valid depth of the image (0 without any).
   float farthest() const { return levels_.back().max[0]; }
 
+  /// Which pixels hold valid depth: bit p % 32 of word p / 32 for row-major pixel p.
+  const uint32_t* validBits() const { return valid_bits_.data(); }
+
  private:
   struct Level {
     int tiles_x = 0, tiles_y = 0;
@@ -56,6 +60,7 @@ class DepthTiles {
     std::vector<float> min_all;   ///< the minimum with invalid pixels as 0
   };
   std::vector<Level> levels_;
+  std::vector<uint32_t> valid_bits_;
 };
 
 }  // namespace semfuse::fusion::internal

@@ -7,14 +7,17 @@
 #include "core/camera.h"
 #include "core/frame.h"
 #include "core/pose.h"
+#include "fusion/internal/lane_bits.h"
 #include "fusion/semantic_tsdf_integrator.h"
 
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 namespace semfuse::fusion::internal {
 
@@ -25,6 +28,9 @@ struct ProjectionFrame {
   float fx = 0, fy = 0, cx = 0, cy = 0;
   float min_depth = 0, max_depth = 0;  ///< valid depth range, metres
   float band = 0;                       ///< δ, metres
+  /// Bit p % 32 of word p / 32: pixel p holds valid depth (DepthTiles::validBits); read only
+  /// for boxes in front of the band (projectFreeTile).
+  const uint32_t* valid_bits = nullptr;
   Eigen::Matrix3f R = Eigen::Matrix3f::Identity();  ///< world → camera
   Eigen::Vector3f t = Eigen::Vector3f::Zero();
 };
@@ -71,48 +77,78 @@ struct TileSamples {
   alignas(64) int32_t pix[kLanes];  ///< its pixel, row-major
 };
 
-/// Projects the voxels of a tile (n ≤ 4 per axis) whose first voxel is at camera position p0.
-/// Every lane is computed without branches, so that the loops vectorise and the depth reads of
-/// all 64 voxels are in flight at once (a scalar loop stalls on each in turn).
-inline void projectTile(const ProjectionFrame& f, const Eigen::Vector3f& p0, const Eigen::Vector3f& step_x,
-                        const Eigen::Vector3f& step_y, const Eigen::Vector3f& step_z, const Eigen::Vector3i& n,
-                        TileSamples* t) {
-  // Locals, not f's members: the compiler cannot otherwise prove that the stores below leave
-  // them unchanged.
+/// Steps through the 64 lanes of a tile (n ≤ 4 per axis) whose first voxel is at camera
+/// position p0 and calls lane(l, z, u, v, pix, inside): the voxel's depth, its image position
+/// + 0.5 (pixel = floor; 0 outside the image), its pixel (row-major; 0 outside) and whether it
+/// lies in the box, past the near limit and inside the image. Every projection of a voxel goes
+/// through here, so that all of them pick the same pixel.
+template <typename Lane>
+inline void projectLanes(const ProjectionFrame& f, const Eigen::Vector3f& p0, const Eigen::Vector3f& step_x,
+                         const Eigen::Vector3f& step_y, const Eigen::Vector3f& step_z, const Eigen::Vector3i& n,
+                         Lane&& lane) {
+  // Locals, not f's members: the compiler cannot otherwise prove that the caller's stores
+  // leave them unchanged.
   const float fx = f.fx, fy = f.fy, cx = f.cx + 0.5f, cy = f.cy + 0.5f;
   const float width = static_cast<float>(f.width), height = static_cast<float>(f.height);
   const int stride = f.width;
-  const float min_depth = f.min_depth, max_depth = f.max_depth, band = f.band;
-  const float* depth = f.depth;
+  const float min_depth = f.min_depth;
   const int nx = n.x(), ny = n.y(), nz = n.z();
-  alignas(64) uint8_t in_image[TileSamples::kLanes];
-  // Three loops, not one: in one, GCC turns the depth read into a masked gather, which it
-  // cannot vectorise.
 #pragma omp simd
   for (int l = 0; l < TileSamples::kLanes; ++l) {
     const int i = l & 3, j = (l >> 2) & 3, k = l >> 4;
     const float fi = static_cast<float>(i), fj = static_cast<float>(j), fk = static_cast<float>(k);
-    const float x = p0.x() + fi * step_x.x() + fj * step_y.x() + fk * step_z.x();
-    const float y = p0.y() + fi * step_x.y() + fj * step_y.y() + fk * step_z.y();
-    const float z = p0.z() + fi * step_x.z() + fj * step_y.z() + fk * step_z.z();
+    // Fused multiply-adds spelled out: left to the compiler's contraction, the same expression
+    // rounds differently in different loops, and a voxel would pick a different pixel in the
+    // two projections.
+    const float x = std::fma(fk, step_z.x(), std::fma(fj, step_y.x(), std::fma(fi, step_x.x(), p0.x())));
+    const float y = std::fma(fk, step_z.y(), std::fma(fj, step_y.y(), std::fma(fi, step_x.y(), p0.y())));
+    const float z = std::fma(fk, step_z.z(), std::fma(fj, step_y.z(), std::fma(fi, step_x.z(), p0.z())));
     const float inv_z = 1.f / z;
-    const float uf = fx * x * inv_z + cx;
-    const float vf = fy * y * inv_z + cy;
+    const float uf = std::fma(fx * x, inv_z, cx);
+    const float vf = std::fma(fy * y, inv_z, cy);
     // `&`, not `&&`: short-circuit evaluation is control flow, which stops the vectoriser.
     const bool inside = (i < nx) & (j < ny) & (k < nz) & (z >= min_depth) & (uf >= 0.f) & (vf >= 0.f) &
                         (uf < width) & (vf < height);
     // Outside the image the lane reads pixel 0 (clamped first: converting an out-of-range float
-    // is undefined) and is dropped below.
+    // is undefined) and is dropped by the caller.
     const float uc = inside ? uf : 0.f, vc = inside ? vf : 0.f;
-    t->z[l] = z;
-    t->u[l] = uc;
-    t->v[l] = vc;
-    t->pix[l] = static_cast<int>(vc) * stride + static_cast<int>(uc);
-    in_image[l] = inside;
+    lane(l, z, uc, vc, static_cast<int>(vc) * stride + static_cast<int>(uc), inside);
   }
+}
+
+/// Bit `bit` of each of the 64 flag bytes, as a lane mask.
+inline uint64_t laneMask(const uint8_t* flags, int bit) {
+  uint64_t mask = 0;
+  for (int g = 0; g < TileSamples::kLanes / 8; ++g) {
+    uint64_t bytes;
+    std::memcpy(&bytes, flags + 8 * g, sizeof bytes);
+    mask |= uint64_t(packFlags(bytes >> bit)) << (8 * g);
+  }
+  return mask;
+}
+
+/// Projects the voxels of a tile (n ≤ 4 per axis) whose first voxel is at camera position p0.
+/// Every lane is computed without branches, so that the loops vectorise and the depth reads of
+/// all 64 voxels are in flight at once (a scalar loop stalls on each in turn). Inlined into the
+/// tile loop, whose callers read only some of the samples (GCC otherwise calls it).
+[[gnu::always_inline]] inline void projectTile(const ProjectionFrame& f, const Eigen::Vector3f& p0, const Eigen::Vector3f& step_x,
+                        const Eigen::Vector3f& step_y, const Eigen::Vector3f& step_z, const Eigen::Vector3i& n,
+                        TileSamples* t) {
+  const float min_depth = f.min_depth, max_depth = f.max_depth, band = f.band;
+  const float* depth = f.depth;
+  alignas(64) uint8_t in_image[TileSamples::kLanes];
+  // Three loops, not one: in one, GCC turns the depth read into a masked gather, which it
+  // cannot vectorise.
+  projectLanes(f, p0, step_x, step_y, step_z, n, [&](int l, float z, float u, float v, int pix, bool inside) {
+    t->z[l] = z;
+    t->u[l] = u;
+    t->v[l] = v;
+    t->pix[l] = pix;
+    in_image[l] = inside;
+  });
 #pragma omp simd
   for (int l = 0; l < TileSamples::kLanes; ++l) t->depth[l] = depth[t->pix[l]];
-  alignas(64) uint8_t kind[TileSamples::kLanes];  // 0: not updated, 1: band, 2: free
+  alignas(64) uint8_t kind[TileSamples::kLanes];  // bit 0: band, bit 1: free
 #pragma omp simd
   for (int l = 0; l < TileSamples::kLanes; ++l) {
     const float D = t->depth[l];
@@ -121,20 +157,34 @@ inline void projectTile(const ProjectionFrame& f, const Eigen::Vector3f& p0, con
     t->sd[l] = sd;
     kind[l] = static_cast<uint8_t>(updated ? (sd <= band ? 1 : 2) : 0);
   }
-  // The kinds as two bit masks, eight lanes at a time (a loop over the lanes, which GCC does
-  // not vectorise, took a sixth of the tile's time): bit 0 of a kind byte is band, bit 1 free,
-  // and in the product with kGather byte i's bit 0 lands on bit 56 + i, with no carries.
-  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the kinds are read as little-endian words");
-  constexpr uint64_t kLow = 0x0101010101010101ull, kGather = 0x0102040810204080ull;
-  uint64_t band_mask = 0, free_mask = 0;
-  for (int g = 0; g < TileSamples::kLanes / 8; ++g) {
-    uint64_t kinds;
-    std::memcpy(&kinds, kind + 8 * g, sizeof kinds);
-    band_mask |= (((kinds & kLow) * kGather) >> 56) << (8 * g);
-    free_mask |= ((((kinds >> 1) & kLow) * kGather) >> 56) << (8 * g);
-  }
-  t->band = band_mask;
-  t->free = free_mask;
+  t->band = laneMask(kind, 0);
+  t->free = laneMask(kind, 1);
+}
+
+/// A tile of a box in front of the band (BlockCuller::Update::kFrontOfBand): every voxel whose
+/// pixel holds valid depth is free space, so only the pixel and its validity bit are read.
+struct FreeTile {
+  uint64_t band = 0;  ///< always empty
+  uint64_t free = 0;  ///< lanes in the image on valid depth
+};
+
+/// The free lanes of such a tile: the same pixels as projectTile, validity from the frame's bit
+/// mask (DepthTiles::validBits, a few tens of kB that stay in cache where the depth image does not).
+inline void projectFreeTile(const ProjectionFrame& f, const Eigen::Vector3f& p0, const Eigen::Vector3f& step_x,
+                            const Eigen::Vector3f& step_y, const Eigen::Vector3f& step_z, const Eigen::Vector3i& n,
+                            FreeTile* t) {
+  const uint32_t* valid = f.valid_bits;
+  alignas(64) int32_t pix[TileSamples::kLanes];
+  alignas(64) uint8_t in_image[TileSamples::kLanes];
+  projectLanes(f, p0, step_x, step_y, step_z, n, [&](int l, float, float, float, int p, bool inside) {
+    pix[l] = p;
+    in_image[l] = inside;
+  });
+  alignas(64) uint8_t free[TileSamples::kLanes];
+#pragma omp simd
+  for (int l = 0; l < TileSamples::kLanes; ++l)
+    free[l] = static_cast<uint8_t>(in_image[l] & (valid[pix[l] >> 5] >> (pix[l] & 31)));
+  t->free = laneMask(free, 0);
 }
 
 /// Where a tile's lanes are stored: the layout's index of lane v.
@@ -144,8 +194,9 @@ struct TileIndex {
 };
 
 /// Calls visit(index, samples) for each 4³ tile of the box [lo, hi) (the layout's voxel
-/// coordinates; `vol` gives voxel centres, center(i, j, k), and storage, rowStart(i, j, k)).
-template <typename Layout, typename Visit>
+/// coordinates; `vol` gives voxel centres, center(i, j, k), and storage, rowStart(i, j, k)) that
+/// has lanes to update. `Tile` is TileSamples (projectTile) or FreeTile (projectFreeTile).
+template <typename Tile = TileSamples, typename Layout, typename Visit>
 void forEachTile(const Layout& vol, const ProjectionFrame& f, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
                  Visit&& visit) {
   constexpr int kSide = TileSamples::kSide;
@@ -156,7 +207,7 @@ void forEachTile(const Layout& vol, const ProjectionFrame& f, const Eigen::Vecto
   const int64_t origin = vol.rowStart(lo.x(), lo.y(), lo.z());
   const int64_t row = vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - origin;
   const int64_t slice = vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - origin;
-  TileSamples t;
+  Tile t;
   for (int k = lo.z(); k < hi.z(); k += kSide)
     for (int j = lo.y(); j < hi.y(); j += kSide)
       for (int i = lo.x(); i < hi.x(); i += kSide) {
@@ -165,7 +216,10 @@ void forEachTile(const Layout& vol, const ProjectionFrame& f, const Eigen::Vecto
         // per-voxel transform). Transformed per tile, not stepped from the box's corner, so that
         // a voxel's single-precision projection does not depend on the box it is visited in.
         const Eigen::Vector3f p0 = f.R * vol.center(i, j, k).template cast<float>() + f.t;
-        projectTile(f, p0, step_x, step_y, step_z, n, &t);
+        if constexpr (std::is_same_v<Tile, FreeTile>)
+          projectFreeTile(f, p0, step_x, step_y, step_z, n, &t);
+        else
+          projectTile(f, p0, step_x, step_y, step_z, n, &t);
         if (t.band | t.free) visit(TileIndex{vol.rowStart(i, j, k), row, slice}, t);
       }
 }
