@@ -55,6 +55,11 @@ add_test(NAME experiment_kinect_stereo_sgbm_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/kinect_stereo_sgbm.sh
                  stereo-input stereo-standard stereo-inverse-variance stereo-learned stereo-learned-prior)
+add_test(NAME experiment_view_density_quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
+                 ${PROJECT_SOURCE_DIR}/experiments/view_density.sh
+                 input standard learned standard-kinect-only stereo-input stereo-standard
+                 stereo-inverse-variance stereo-learned)
 add_test(NAME experiment_suncg_ablation_quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_quick_test.sh $<TARGET_FILE:semfuse>
                  ${PROJECT_SOURCE_DIR}/experiments/suncg_ablation.sh

@@ -12,6 +12,7 @@
 #include <omp.h>
 
 #include <cstdlib>
+#include <optional>
 
 namespace semfuse::pipeline {
 
@@ -93,7 +94,12 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   if (dense) {
     const core::Stopwatch combine;
     const core::LabelVolume labels = fuser.inputLabels();
-    const core::TsdfVolume fused_tsdf = fuser.fusedTsdf();
+    // With one sensor the fused TSDF is that sensor's, bit for bit (the weighted mean of one
+    // volume, t·w / w, is exact in double): referred to rather than computed again, and the
+    // archive deflates the shared bytes once.
+    std::optional<core::TsdfVolume> fused;
+    if (fuser.numSensors() > 1) fused = fuser.fusedTsdf();
+    const core::TsdfVolume& fused_tsdf = fused ? *fused : fuser.tsdf(0);
     combine_s = combine.seconds();
     const core::Stopwatch class_meshing;
     for (auto& m : writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels))
