@@ -1,6 +1,7 @@
 #include "core/block_volume.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace semfuse::core {
@@ -118,7 +119,7 @@ SemanticVolume BlockVolume::semantic(const Grid& grid) const {
     float band = 0;
     if (b.surface) {
       band = b.surface[VoxelBlock::kBand + local];
-      std::copy_n(&b.surface[VoxelBlock::kClasses + size_t(local) * (K - 1)], K - 1, f);
+      for (int l = 0; l < K - 1; ++l) f[l] = b.surface[VoxelBlock::classSum(local, l)];
     }
     f[K - 1] = -free_space_cost_ * (static_cast<float>(n) - band);
   });
@@ -164,8 +165,9 @@ void BlockVolume::addMeanDataTerm(const Grid& grid, float* sum, uint8_t* observe
     float band = 0;
     if (b.surface) {
       band = b.surface[VoxelBlock::kBand + local];
-      const float* classes = &b.surface[VoxelBlock::kClasses + size_t(local) * (K - 1)];
-      for (int l = 0; l < K - 1; ++l) f[l] += classes[l] * inv;
+      // The multiply-add spelled out (as in the dense loop): left to the compiler's
+      // contraction, the two loops need not round alike.
+      for (int l = 0; l < K - 1; ++l) f[l] = std::fma(b.surface[VoxelBlock::classSum(local, l)], inv, f[l]);
     }
     f[K - 1] += -free_space_cost_ * (static_cast<float>(n) - band) * inv;
     if (observers) ++observers[idx];

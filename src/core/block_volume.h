@@ -19,7 +19,8 @@ namespace semfuse::core {
 /// * `count`, always: the observations n_s of each voxel (band and free space);
 /// * `surface`, once the band reached the block: per voxel the TSDF, its weight, the band
 ///   observations and the K − 1 class sums of the data term, laid out as [tsdf × 512,
-///   weight × 512, band × 512, classes × 512 × (K − 1), label fastest];
+///   weight × 512, band × 512, classes × (K − 1) × 512, voxel fastest] — class-major, so that
+///   the band voxels of a row that share a label update one cache line;
 /// * `features` and `ncc_count`, with features: the FeatureVolume sums of every voxel.
 /// The free-space channel of the data term is not stored: every observation is either in the
 /// band or in front of it (where it adds −free_space_cost to the free channel), so that channel
@@ -27,6 +28,10 @@ namespace semfuse::core {
 /// unless free space carves the TSDF, IntegratorOptions::carve_free_space.)
 struct VoxelBlock {
   static constexpr int kTsdf = 0, kWeight = kBlockVoxels, kBand = 2 * kBlockVoxels, kClasses = 3 * kBlockVoxels;
+  /// Where class sum `label` of block voxel `local` is in `surface`.
+  static constexpr size_t classSum(int local, int label) {
+    return size_t(kClasses) + size_t(label) * kBlockVoxels + size_t(local);
+  }
   std::unique_ptr<uint32_t[]> count;
   std::unique_ptr<float[]> surface;
   std::unique_ptr<float[]> features;

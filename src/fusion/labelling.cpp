@@ -3,6 +3,7 @@
 #include "core/error.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace semfuse::fusion {
@@ -30,7 +31,8 @@ std::vector<float> uniformDataTerm(const std::vector<const core::SemanticVolume*
       if (c == 0) continue;
       ++observers;
       const float inv = 1.f / static_cast<float>(c);
-      for (int l = 0; l < K; ++l) o[l] += s->data_term[v * K + l] * inv;
+      // Spelled out as in BlockVolume::addMeanDataTerm, so that both round alike.
+      for (int l = 0; l < K; ++l) o[l] = std::fma(s->data_term[v * K + l], inv, o[l]);
     }
     if (observers > 1)
       for (int l = 0; l < K; ++l) o[l] /= static_cast<float>(observers);

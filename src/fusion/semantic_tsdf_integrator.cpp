@@ -40,6 +40,8 @@ struct DenseLayout {
 
   Eigen::Vector3d center(int i, int j, int k) const { return grid->voxelCenter(i, j, k); }
   int64_t rowStart(int i, int j, int k) const { return grid->index(i, j, k); }
+  /// Where channel c of voxel idx is in data_term: the K channels of a voxel side by side.
+  int64_t channel(int64_t idx, int c) const { return idx * stride + c; }
 };
 
 /// A block being integrated, for attaching its surface tier when the frame's first band voxel
@@ -68,13 +70,15 @@ struct BlockLayout {
   float* tsdf;
   float* weight;
   float* band;  // band observations, from which the free channel is derived
-  int stride;  // K − 1
   SurfaceTarget* target;
 
   Eigen::Vector3d center(int i, int j, int k) const { return lattice->voxelCenter({i, j, k}); }
   int64_t rowStart(int i, int j, int k) const {
     return core::blockVoxelIndex(i - first.x(), j - first.y(), k - first.z());
   }
+  /// Where class sum c of voxel idx is: class-major (core::VoxelBlock), so that the band voxels
+  /// of a row that share a label update one cache line.
+  int64_t channel(int64_t idx, int c) const { return int64_t(c) * core::kBlockVoxels + idx; }
 };
 
 BlockLayout blockLayout(const core::VoxelLattice& lattice, const Eigen::Vector3i& first, const core::VoxelBlock& b,
@@ -87,7 +91,6 @@ BlockLayout blockLayout(const core::VoxelLattice& lattice, const Eigen::Vector3i
           surface ? surface + core::VoxelBlock::kTsdf : nullptr,
           surface ? surface + core::VoxelBlock::kWeight : nullptr,
           surface ? surface + core::VoxelBlock::kBand : nullptr,
-          K - 1,
           target};
 }
 
@@ -199,7 +202,7 @@ template <bool kTsdf, typename Layout>
 inline int64_t integrateFreeLanes(const Layout& vol, const BandOptions& o, const internal::TileIndex& at,
                                   uint64_t free) {
   if constexpr (Layout::kStoresFree)
-    for (uint64_t m = free; m; m &= m - 1) vol.data_term[at(__builtin_ctzll(m)) * vol.stride + o.K - 1] -= o.free_cost;
+    for (uint64_t m = free; m; m &= m - 1) vol.data_term[vol.channel(at(__builtin_ctzll(m)), o.K - 1)] -= o.free_cost;
   countLanes(vol, at, free);
   if constexpr (kTsdf) carveFree(vol, o, at, free);
   return __builtin_popcountll(free);
@@ -230,21 +233,21 @@ int64_t integrateBox(const Layout& layout, const FrameView& f, const BandOptions
       }
       if constexpr (!Layout::kStoresFree) vol.band[idx] += 1.f;
       if constexpr (kSemantic) {
-        float* fv = vol.data_term + idx * vol.stride;
+        float* fv = vol.data_term;
         const float s = sd * o.inv_band;
         const int pix = t.pix[lane];
         if constexpr (kSource == LabelSource::kOneHot) {
           const uint16_t l = f.labels[pix];
           if (l < free_label) {
-            fv[l] += s;
+            fv[vol.channel(idx, l)] += s;
           } else {  // pixel without a label: no class preference
-            for (int c = 0; c < free_label; ++c) fv[c] += s * uniform_p;
+            for (int c = 0; c < free_label; ++c) fv[vol.channel(idx, c)] += s * uniform_p;
           }
         } else if constexpr (kSource == LabelSource::kProbabilities) {
           const float* pp = f.probs + static_cast<int64_t>(pix) * (K - 1);
-          for (int c = 0; c < free_label; ++c) fv[c] += s * pp[c];
+          for (int c = 0; c < free_label; ++c) fv[vol.channel(idx, c)] += s * pp[c];
         } else {
-          for (int c = 0; c < free_label; ++c) fv[c] += s * uniform_p;
+          for (int c = 0; c < free_label; ++c) fv[vol.channel(idx, c)] += s * uniform_p;
         }
       }
     }
@@ -280,7 +283,7 @@ int64_t integrateFreeBox(const Layout& vol, const BandOptions& o, const Eigen::V
     for (int j = lo.y(); j < hi.y(); ++j) {
       const int64_t row = vol.rowStart(lo.x(), j, k);
       for (int64_t idx = row; idx < row + (hi.x() - lo.x()); ++idx) {
-        if constexpr (Layout::kStoresFree) vol.data_term[idx * vol.stride + free_label] -= o.free_cost;
+        if constexpr (Layout::kStoresFree) vol.data_term[vol.channel(idx, free_label)] -= o.free_cost;
         ++vol.count[idx];
       }
     }
