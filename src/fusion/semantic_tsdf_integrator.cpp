@@ -112,10 +112,10 @@ inline void carve(const Layout& vol, const BandOptions& o, int64_t idx) {
   vol.weight[idx] = w + 1.f;
 }
 
-/// Applies row(lanes, r, first) to each of the tile's 16 rows of four lanes (contiguous in every
-/// layout) that holds a lane of `lanes`: `first` is the storage index of the row's first lane,
-/// bit i of `lanes` the row's lane i. Most free-space tiles have nearly every lane set, and the
-/// per-lane loops spent their time on the bit scans and the index arithmetic, not the updates.
+/// Calls row(bits, first) for each of the tile's 16 rows of four lanes (contiguous in every
+/// layout) that holds a lane of `lanes`: bit i of `bits` is the row's lane i, `first` the storage
+/// index of its first lane. Most free-space tiles have nearly every lane set, and the per-lane
+/// loops spent their time on the bit scans and the index arithmetic, not the updates.
 template <typename Row>
 inline void forEachRow(const internal::TileIndex& at, uint64_t lanes, Row&& row) {
   for (int r = 0; r < 16; ++r) {
@@ -508,7 +508,8 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
       Eigen::Vector3i blo, bhi;
       if (!clip(bc * core::kBlockSide, (bc.array() + 1).matrix() * core::kBlockSide, &blo, &bhi)) continue;
       const internal::BlockCuller::Reach r = culler.reach(blo, bhi);
-      if (r.band || r.free) found[static_cast<size_t>(n)].push_back({bc, r.band, !r.band && r.in_view});
+      if (r.band || r.free)
+        found[static_cast<size_t>(n)].push_back({bc, r.band, culler.update(r) != Update::kProject});
     }
   }
 
