@@ -102,16 +102,6 @@ struct BandOptions {
   bool carve;
 };
 
-/// IntegratorOptions::carve_free_space: a voxel of a surface block seen in front of the band
-/// takes the truncated +δ into its TSDF average. The multiply-add is spelled out so that the
-/// row-wise update below rounds as this one.
-template <typename Layout>
-inline void carve(const Layout& vol, const BandOptions& o, int64_t idx) {
-  const float w = vol.weight[idx];
-  vol.tsdf[idx] = std::fma(vol.tsdf[idx], w, o.band) / (w + 1.f);
-  vol.weight[idx] = w + 1.f;
-}
-
 /// Calls row(bits, first) for each of the tile's 16 rows of four lanes (contiguous in every
 /// layout) that holds a lane of `lanes`: bit i of `bits` is the row's lane i, `first` the storage
 /// index of its first lane. Most free-space tiles have nearly every lane set, and the per-lane
@@ -139,7 +129,8 @@ struct RowBits {
 };
 inline constexpr RowBits kRowBits;
 
-/// carve() for each lane in `lanes`, four lanes of a row at once.
+/// IntegratorOptions::carve_free_space: each voxel of `lanes` (a surface block's voxels seen in
+/// front of the band) takes the truncated +δ into its TSDF average, four lanes of a row at once.
 template <typename Layout>
 inline void carveLanes(const Layout& vol, const BandOptions& o, const internal::TileIndex& at, uint64_t lanes) {
   forEachRow(at, lanes, [&](uint32_t bits, int64_t first) {
@@ -275,36 +266,18 @@ int64_t integrateFrontBox(const Layout& vol, const FrameView& f, const BandOptio
 }
 
 /// The update of a box the culler found to be certainly free space (BlockCuller::Reach::all_free):
-/// every voxel gets the free-space observation, without projecting it.
+/// every voxel gets the free-space observation, without projecting it. The box is one 4³
+/// sub-block (BlockCuller::visitSubBlocks), hence one tile, its lanes those inside the box.
 template <typename Layout>
 int64_t integrateFreeBox(const Layout& vol, const BandOptions& o, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
-  const int free_label = o.K - 1;
-  for (int k = lo.z(); k < hi.z(); ++k)
-    for (int j = lo.y(); j < hi.y(); ++j) {
-      const int64_t row = vol.rowStart(lo.x(), j, k);
-      for (int64_t idx = row; idx < row + (hi.x() - lo.x()); ++idx) {
-        if constexpr (Layout::kStoresFree) vol.data_term[vol.channel(idx, free_label)] -= o.free_cost;
-        ++vol.count[idx];
-      }
-    }
-  if constexpr (Layout::kAttachesSurface) {
-    // The box is one 4³ sub-block of the block (BlockCuller::visitSubBlocks), hence one tile.
-    const Eigen::Vector3i n = hi - lo;
-    uint64_t lanes = 0;
-    for (int l = 0; l < internal::TileSamples::kLanes; ++l)
-      lanes |= uint64_t((l & 3) < n.x() && ((l >> 2) & 3) < n.y() && (l >> 4) < n.z()) << l;
-    const int64_t first = vol.rowStart(lo.x(), lo.y(), lo.z());
-    carveFree(vol, o, internal::TileIndex{first, vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - first,
-                                          vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - first},
-              lanes);
-  } else if (o.carve && vol.tsdf) {
-    for (int k = lo.z(); k < hi.z(); ++k)
-      for (int j = lo.y(); j < hi.y(); ++j) {
-        const int64_t row = vol.rowStart(lo.x(), j, k);
-        for (int64_t idx = row; idx < row + (hi.x() - lo.x()); ++idx) carve(vol, o, idx);
-      }
-  }
-  return int64_t(hi.x() - lo.x()) * (hi.y() - lo.y()) * (hi.z() - lo.z());
+  const Eigen::Vector3i n = hi - lo;
+  uint64_t lanes = 0;
+  for (int l = 0; l < internal::TileSamples::kLanes; ++l)
+    lanes |= uint64_t((l & 3) < n.x() && ((l >> 2) & 3) < n.y() && (l >> 4) < n.z()) << l;
+  const int64_t first = vol.rowStart(lo.x(), lo.y(), lo.z());
+  const internal::TileIndex at{first, vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - first,
+                               vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - first};
+  return integrateFreeLanes<true>(vol, o, at, lanes);
 }
 
 template <typename Layout>
