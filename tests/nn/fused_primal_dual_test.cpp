@@ -201,6 +201,45 @@ TEST(FusedSolve, FloatGradientsMatchTheOperators) {
   }
 }
 
+// The forward pass keeps its last segment for the backward pass in pooled buffers: two solves
+// held at once (as gradient accumulation does) keep their own, and a graph kept for a second
+// backward pass gives the same gradients again (the record is read, not overwritten by the
+// recomputation of the earlier segments).
+TEST(FusedSolve, RecordsOfSolvesHeldAtOnceStayTheirOwn) {
+  torch::manual_seed(8);
+  PrimalDualNet net(PrimalDualNetOptions(5).levels(2).iterations(5).checkpoint_segment(2));
+  net->to(torch::kFloat64);
+  auto encoded = [&](const torch::Tensor& f) {
+    std::vector<torch::Tensor> out;
+    torch::NoGradGuard no_grad;
+    for (const auto& t : net->encode(f)) out.push_back(t.detach().requires_grad_(true));
+    return out;
+  };
+  const auto a = encoded(torch::randn({1, 5, 6, 6, 6}, torch::kFloat64) * 2.0);
+  const auto b = encoded(torch::randn({1, 5, 6, 6, 6}, torch::kFloat64) * 2.0);
+  const torch::Tensor weights = torch::randn({1, 5, 6, 6, 6}, torch::kFloat64);
+  auto gradient = [&](const torch::Tensor& u, const std::vector<torch::Tensor>& f, bool retain) {
+    return torch::autograd::grad({(u * weights).sum()}, {f[0], net->level(0)->w1}, {}, retain);
+  };
+  const auto alone = gradient(fusedSolve(*net, a), a, false);
+  const torch::Tensor u_a = fusedSolve(*net, a);
+  const torch::Tensor u_b = fusedSolve(*net, b);
+  const auto b_first = gradient(u_b, b, false);
+  const auto a_first = gradient(u_a, a, true);
+  const auto a_again = gradient(u_a, a, false);
+  PrimalDualState state = net->initialState(b);
+  for (int i = 0; i < 5; ++i) net->iterate(state, b);
+  const auto b_operators = gradient(state.u[0], b, false);
+  for (size_t i = 0; i < alone.size(); ++i) {
+    EXPECT_GT(alone[i].abs().max().item<double>(), 1e-6);
+    EXPECT_TRUE(torch::equal(a_first[i], alone[i])) << "gradient " << i;
+    EXPECT_TRUE(torch::equal(a_again[i], alone[i])) << "gradient " << i;
+    EXPECT_LE((b_first[i] - b_operators[i]).abs().max().item<double>(),
+              1e-9 * b_operators[i].abs().max().item<double>())
+        << "gradient " << i;
+  }
+}
+
 // The network's forward (and so training) runs the fused solve; its gradients reach the data
 // term's encoders through it.
 TEST(FusedSolve, ForwardRunsItAndGradientsReachTheEncoders) {

@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace semfuse::nn::internal {
@@ -55,9 +56,20 @@ class BasicFusedPrimalDual {
 
   // --- training: checkpoints and the reverse pass (fused_primal_dual_reverse.cpp) ---
 
-  /// `iterations` iterations from the current state, returning the state before iteration 0,
-  /// `segment`, 2·`segment`, … as flat tensors: the checkpoints backward() restarts from.
-  std::vector<torch::Tensor> run(int64_t iterations, int64_t segment);
+  /// The iterations of one segment as the reverse pass reads them: every state (n + 1) and the
+  /// projection's factors of every iteration (n).
+  struct Segment;
+  /// What backward() needs of a run: the state before each segment but the last, as flat
+  /// tensors (the checkpoints each such segment is recomputed from), and the last segment
+  /// itself, kept as the run went, so that it is never recomputed. The last segment's buffers
+  /// return to a pool when the record is destroyed (fresh ones would be page-faulted in on
+  /// every training step).
+  struct Record {
+    std::vector<torch::Tensor> checkpoints;
+    std::shared_ptr<const Segment> last;
+  };
+  /// `iterations` iterations from the current state, in segments of `segment`.
+  Record run(int64_t iterations, int64_t segment);
 
   /// The gradients of ⟨grad_u0, u₀⟩, u₀ the finest primal after the run that produced
   /// `checkpoints`, with respect to the encoded data terms and the regulariser kernels.
@@ -65,11 +77,11 @@ class BasicFusedPrimalDual {
     std::vector<torch::Tensor> f_tilde;  ///< per level, [1, K, D_ℓ, H_ℓ, W_ℓ]
     std::vector<torch::Tensor> w1, w2;   ///< per level, [3K, K, 2, 2, 2]; w2 undefined at the coarsest
   };
-  /// Recomputes each segment from its checkpoint (last segment first), keeping every
-  /// iteration's state, and runs the adjoint of its iterations backwards. Leaves the solver in
-  /// an unspecified state.
-  Gradients backward(const std::vector<torch::Tensor>& checkpoints, int64_t iterations, int64_t segment,
-                     const torch::Tensor& grad_u0);
+  /// Runs the adjoint of the last segment's iterations backwards, then of each earlier segment,
+  /// recomputed from its checkpoint keeping every iteration's state. `record` is not changed
+  /// (a graph kept for a second backward pass reads it again). Leaves the solver in an
+  /// unspecified state.
+  Gradients backward(const Record& record, int64_t iterations, int64_t segment, const torch::Tensor& grad_u0);
 
  private:
   /// One level's variables. Voxel (z, y, x) of the padded buffers is at ((z+1)·sy + y+1)·sx + x+1.
@@ -94,6 +106,14 @@ class BasicFusedPrimalDual {
   /// What the reverse pass needs of one iteration beyond its states before and after: per level,
   /// voxel and label the projection's factor 1/max(‖m + σ·(…)‖, 1) (< 1 where it was active).
   using Tape = std::vector<std::vector<T>>;
+
+ public:
+  struct Segment {
+    std::vector<Snapshot> states;
+    std::vector<Tape> tapes;
+  };
+
+ private:
   /// Adjoints of one level's variables (same layouts; the padded ones keep a zero halo) and the
   /// gradient accumulators.
   struct Adjoint {
@@ -135,10 +155,14 @@ class BasicFusedPrimalDual {
   std::vector<T> block_sum_;                        // exact adjoint: Upᵀ m, padded
   int threads_;
   Tape* tape_ = nullptr;  // recorded by dualStep when set
+  /// Records the next `n` iterations into `s` (reusing its buffers).
+  void runSegment(int64_t n, Segment& s);
+  /// A segment's buffers from the pool, returned to it when the last reference goes.
+  static std::shared_ptr<Segment> pooledSegment();
+
   /// The reverse pass's buffers: its recomputed segment, adjoints and scratch.
   struct Workspace {
-    std::vector<Snapshot> states;
-    std::vector<Tape> tapes;
+    std::unique_ptr<Segment> recomputed;
     std::vector<Adjoint> adjoint;
     std::vector<T> scratch_k, scratch_3k, coarse_k, coarse_3k;
   };

@@ -12,6 +12,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -31,20 +33,62 @@ torch::Tensor wrap(const T* data, std::vector<int64_t> sizes) {
 }  // namespace
 
 template <typename T>
-std::vector<torch::Tensor> BasicFusedPrimalDual<T>::run(int64_t iterations, int64_t segment) {
+std::shared_ptr<typename BasicFusedPrimalDual<T>::Segment> BasicFusedPrimalDual<T>::pooledSegment() {
+  // At most one segment per batch element is held between a training step's forward and
+  // backward pass, so the pool stays as large as the largest batch.
+  struct Pool {
+    std::mutex mutex;
+    std::vector<std::unique_ptr<Segment>> free;
+  };
+  static Pool pool;
+  std::unique_ptr<Segment> s;
+  {
+    std::lock_guard<std::mutex> lock(pool.mutex);
+    if (!pool.free.empty()) {
+      s = std::move(pool.free.back());
+      pool.free.pop_back();
+    }
+  }
+  if (!s) s = std::make_unique<Segment>();
+  return std::shared_ptr<Segment>(s.release(), [](Segment* back) {
+    std::lock_guard<std::mutex> lock(pool.mutex);
+    pool.free.emplace_back(back);
+  });
+}
+
+template <typename T>
+void BasicFusedPrimalDual<T>::runSegment(int64_t n, Segment& s) {
+  s.states.resize(static_cast<size_t>(n + 1));
+  s.tapes.resize(static_cast<size_t>(n), Tape(levels_.size()));
+  snapshot(s.states[0]);
+  for (int64_t j = 0; j < n; ++j) {
+    tape_ = &s.tapes[static_cast<size_t>(j)];
+    iterate();
+    snapshot(s.states[static_cast<size_t>(j + 1)]);
+  }
+  tape_ = nullptr;
+}
+
+template <typename T>
+typename BasicFusedPrimalDual<T>::Record BasicFusedPrimalDual<T>::run(int64_t iterations, int64_t segment) {
   if (segment < 1) throw std::invalid_argument("FusedPrimalDual::run: the segment must be >= 1");
-  std::vector<torch::Tensor> checkpoints;
-  for (int64_t i = 0; i < iterations; ++i) {
+  Record record;
+  if (iterations <= 0) return record;
+  const int64_t last = (iterations - 1) / segment * segment;  // the first iteration of the last segment
+  for (int64_t i = 0; i < last; ++i) {
     if (i % segment == 0) {
       std::vector<torch::Tensor> parts;
       for (const Level& lv : levels_)
         for (const std::vector<T>* v : {&lv.u, &lv.u_bar, &lv.m, &lv.lambda})
           parts.push_back(wrap(v->data(), {static_cast<int64_t>(v->size())}));
-      checkpoints.push_back(torch::cat(parts));
+      record.checkpoints.push_back(torch::cat(parts));
     }
     iterate();
   }
-  return checkpoints;
+  std::shared_ptr<Segment> kept = pooledSegment();
+  runSegment(iterations - last, *kept);
+  record.last = std::move(kept);
+  return record;
 }
 
 template <typename T>
@@ -226,12 +270,19 @@ void BasicFusedPrimalDual<T>::reverseIterate(const Snapshot& before, const Snaps
 }
 
 template <typename T>
-typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
-    const std::vector<torch::Tensor>& checkpoints, int64_t iterations, int64_t segment, const torch::Tensor& grad_u0) {
+typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(const Record& record, int64_t iterations,
+                                                                             int64_t segment,
+                                                                             const torch::Tensor& grad_u0) {
   const int64_t K = K_, L = static_cast<int64_t>(levels_.size());
+  if (segment < 1) throw std::invalid_argument("FusedPrimalDual::backward: the segment must be >= 1");
   const int64_t segments = iterations > 0 ? (iterations + segment - 1) / segment : 0;
-  if (static_cast<int64_t>(checkpoints.size()) != segments)
-    throw std::invalid_argument("FusedPrimalDual::backward: expected " + std::to_string(segments) + " checkpoints");
+  const bool matches = segments == 0 ? record.checkpoints.empty() && !record.last
+                                     : static_cast<int64_t>(record.checkpoints.size()) == segments - 1 && record.last &&
+                                           static_cast<int64_t>(record.last->tapes.size()) ==
+                                               iterations - (segments - 1) * segment;
+  if (!matches)
+    throw std::invalid_argument("FusedPrimalDual::backward: the record is not one of " + std::to_string(iterations) +
+                                " iterations in segments of " + std::to_string(segment));
   const Level& finest = levels_[0];
   if (grad_u0.dim() != 5 || grad_u0.size(0) != 1 || grad_u0.size(1) != K || grad_u0.size(2) != finest.nz ||
       grad_u0.size(3) != finest.ny || grad_u0.size(4) != finest.nx)
@@ -246,6 +297,7 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
     Workspace& b;
     ~Return() { std::swap(a, b); }
   } give_back{ws_, cache};
+  if (!ws_.recomputed) ws_.recomputed = std::make_unique<Segment>();
   ws_.adjoint.resize(static_cast<size_t>(L));
   for (int64_t l = 0; l < L; ++l) {
     const Level& lv = levels_[static_cast<size_t>(l)];
@@ -270,27 +322,23 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
   }
 
   for (int64_t s = segments - 1; s >= 0; --s) {
-    const int64_t n = std::min(segment, iterations - s * segment);
-    // Restore the checkpoint, then recompute the segment keeping every state and tape.
-    const torch::Tensor flat = checkpoints[static_cast<size_t>(s)].contiguous();
-    const T* src = flat.data_ptr<T>();
-    for (Level& lv : levels_)
-      for (std::vector<T>* v : {&lv.u, &lv.u_bar, &lv.m, &lv.lambda}) {
-        std::copy_n(src, v->size(), v->begin());
-        src += v->size();
-      }
-    // (The buffers are reused from segment to segment: fresh ones would page-fault in again.)
-    ws_.states.resize(static_cast<size_t>(n + 1));
-    ws_.tapes.resize(static_cast<size_t>(n), Tape(static_cast<size_t>(L)));
-    snapshot(ws_.states[0]);
-    for (int64_t j = 0; j < n; ++j) {
-      tape_ = &ws_.tapes[static_cast<size_t>(j)];
-      iterate();
-      snapshot(ws_.states[static_cast<size_t>(j + 1)]);
+    const Segment* seg = record.last.get();
+    if (s < segments - 1) {
+      // Restore the checkpoint, then recompute the segment keeping every state and tape
+      // (into buffers reused from segment to segment and step to step).
+      const torch::Tensor flat = record.checkpoints[static_cast<size_t>(s)].contiguous();
+      const T* src = flat.data_ptr<T>();
+      for (Level& lv : levels_)
+        for (std::vector<T>* v : {&lv.u, &lv.u_bar, &lv.m, &lv.lambda}) {
+          std::copy_n(src, v->size(), v->begin());
+          src += v->size();
+        }
+      runSegment(segment, *ws_.recomputed);
+      seg = ws_.recomputed.get();
     }
-    tape_ = nullptr;
-    for (int64_t j = n - 1; j >= 0; --j)
-      reverseIterate(ws_.states[static_cast<size_t>(j)], ws_.states[static_cast<size_t>(j + 1)], ws_.tapes[static_cast<size_t>(j)]);
+    for (int64_t j = static_cast<int64_t>(seg->tapes.size()) - 1; j >= 0; --j)
+      reverseIterate(seg->states[static_cast<size_t>(j)], seg->states[static_cast<size_t>(j + 1)],
+                     seg->tapes[static_cast<size_t>(j)]);
   }
 
   Gradients out;
@@ -314,7 +362,9 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
 
 // Every member defined here (the header declares the class's explicit instantiations extern).
 #define SEMFUSE_INSTANTIATE(T)                                                                           \
-  template std::vector<torch::Tensor> BasicFusedPrimalDual<T>::run(int64_t, int64_t);                   \
+  template std::shared_ptr<BasicFusedPrimalDual<T>::Segment> BasicFusedPrimalDual<T>::pooledSegment();  \
+  template void BasicFusedPrimalDual<T>::runSegment(int64_t, Segment&);                                 \
+  template BasicFusedPrimalDual<T>::Record BasicFusedPrimalDual<T>::run(int64_t, int64_t);              \
   template void BasicFusedPrimalDual<T>::snapshot(Snapshot&) const;                                     \
   template void BasicFusedPrimalDual<T>::convolveAdd(const Level&, const T*, int64_t, const std::vector<T>&, \
                                                      int64_t, bool, T*) const;                           \
@@ -322,8 +372,8 @@ typename BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(
   template void BasicFusedPrimalDual<T>::reversePrimalStep(int64_t, const Snapshot&);                   \
   template void BasicFusedPrimalDual<T>::reverseDualStep(int64_t, const Snapshot&, const Snapshot&, const Tape&); \
   template void BasicFusedPrimalDual<T>::reverseIterate(const Snapshot&, const Snapshot&, const Tape&);  \
-  template BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(                        \
-      const std::vector<torch::Tensor>&, int64_t, int64_t, const torch::Tensor&);
+  template BasicFusedPrimalDual<T>::Gradients BasicFusedPrimalDual<T>::backward(const Record&, int64_t, int64_t, \
+                                                                              const torch::Tensor&);
 SEMFUSE_INSTANTIATE(float)
 SEMFUSE_INSTANTIATE(double)
 #undef SEMFUSE_INSTANTIATE

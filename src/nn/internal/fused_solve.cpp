@@ -11,9 +11,16 @@
 namespace semfuse::nn::internal {
 namespace {
 
-/// Inputs: f̃_0 … f̃_{L−1}, then the W parameters (level order, W1 before W2). Checkpoints are
-/// kept in saved_data as a tensor list (batch-element major), the only state backward needs
-/// besides f̃ (to recompute) and the module (its packed weights).
+/// Each batch element's record of its forward run (checkpoints and last segment), held by the
+/// autograd context between the forward and the backward pass.
+template <typename T>
+struct Records : torch::CustomClassHolder {
+  std::vector<typename BasicFusedPrimalDual<T>::Record> elements;
+};
+
+/// Inputs: f̃_0 … f̃_{L−1}, then the W parameters (level order, W1 before W2). The records are
+/// kept in saved_data as a capsule, the only state backward needs besides f̃ (to recompute)
+/// and the module (its packed weights).
 struct FusedSolve : public torch::autograd::Function<FusedSolve> {
   /// body(b, solver) for each batch element b, each with its own solver. Several elements run
   /// in parallel, one thread each: a training crop (24³) is too small for its steps to split
@@ -48,19 +55,18 @@ struct FusedSolve : public torch::autograd::Function<FusedSolve> {
                                                      ? net.options().checkpoint_segment()
                                                      : iterations);
     std::vector<torch::Tensor> u0(static_cast<size_t>(N));
-    std::vector<std::vector<torch::Tensor>> checkpoints(static_cast<size_t>(N));
+    auto records = c10::make_intrusive<Records<T>>();
+    records->elements.resize(static_cast<size_t>(N));
     forEachElement<T>(net, f_tilde, [&](int64_t b, BasicFusedPrimalDual<T>& solver) {
       if (record) {
-        checkpoints[static_cast<size_t>(b)] = solver.run(iterations, segment);
+        records->elements[static_cast<size_t>(b)] = solver.run(iterations, segment);
       } else {
         for (int64_t i = 0; i < iterations; ++i) solver.iterate();
       }
       u0[static_cast<size_t>(b)] = solver.finestPrimal();
     });
     if (record) {
-      std::vector<torch::Tensor> all;
-      for (auto& c : checkpoints) all.insert(all.end(), c.begin(), c.end());
-      ctx->saved_data["checkpoints"] = all;
+      ctx->saved_data["records"] = c10::IValue::make_capsule(std::move(records));
       ctx->saved_data["segment"] = segment;
     }
     return N == 1 ? u0[0] : torch::cat(u0);
@@ -84,13 +90,12 @@ struct FusedSolve : public torch::autograd::Function<FusedSolve> {
     const int64_t L = net.options().levels(), iterations = net.options().iterations();
     const int64_t segment = ctx->saved_data["segment"].toInt();
     const std::vector<torch::Tensor> f_tilde = ctx->get_saved_variables();
-    const std::vector<torch::Tensor> checkpoints = ctx->saved_data["checkpoints"].toTensorVector();
-    const int64_t N = f_tilde[0].size(0), per_element = static_cast<int64_t>(checkpoints.size()) / std::max<int64_t>(N, 1);
+    const auto records = c10::static_intrusive_pointer_cast<Records<T>>(ctx->saved_data["records"].toCapsule());
+    const int64_t N = f_tilde[0].size(0);
     std::vector<typename BasicFusedPrimalDual<T>::Gradients> g(static_cast<size_t>(N));
     forEachElement<T>(net, f_tilde, [&](int64_t b, BasicFusedPrimalDual<T>& solver) {
-      const std::vector<torch::Tensor> mine(checkpoints.begin() + b * per_element,
-                                            checkpoints.begin() + (b + 1) * per_element);
-      g[static_cast<size_t>(b)] = solver.backward(mine, iterations, segment, grad.slice(0, b, b + 1));
+      g[static_cast<size_t>(b)] =
+          solver.backward(records->elements[static_cast<size_t>(b)], iterations, segment, grad.slice(0, b, b + 1));
     });
     std::vector<std::vector<torch::Tensor>> g_f(static_cast<size_t>(L));
     std::vector<torch::Tensor> g_w1(static_cast<size_t>(L)), g_w2(static_cast<size_t>(L));
