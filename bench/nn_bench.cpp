@@ -230,12 +230,12 @@ nn::ModelConfig standardConfig() {
 int trainStep(int repeats, int conv_reps) {
   const nn::ModelConfig config = standardConfig();
   const int64_t N = 4, D = 24, K = config.labels.numLabels();
-  std::printf("training step: batch %ld x K=%ld x %ld^3, %d levels x %d iterations, "
-              "checkpoint_segment 10, %d threads, load %s\n",
-              long(N), long(K), long(D), config.levels, config.iterations,
-              torch::get_num_threads(), loadAverage().c_str());
   torch::manual_seed(0);
   nn::internal::SemanticFusionNet net(config);
+  std::printf("training step: batch %ld x K=%ld x %ld^3, %d levels x %d iterations, "
+              "checkpoint_segment %ld, %d threads, load %s\n",
+              long(N), long(K), long(D), config.levels, config.iterations,
+              long(net->net()->options().checkpoint_segment()), torch::get_num_threads(), loadAverage().c_str());
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-3));
   nn::internal::TrainingBatch batch;
   nn::internal::SensorTensors s;
@@ -263,12 +263,14 @@ int trainStep(int repeats, int conv_reps) {
     step();
     return seconds(t0, Clock::now());
   };
-  // Forward once, backward twice that (input and weight gradients), plus the checkpointed
-  // segments' recomputation: one more forward of the iterations.
+  // Forward once, backward twice that (input and weight gradients), plus the recomputation of
+  // every checkpointed segment but the last (which the forward pass keeps).
   const NetFlops fwd = forwardFlops(N, D, D, D, K, config.levels, config.iterations);
+  const int64_t iterations = config.iterations, segment = std::max<int64_t>(1, net->net()->options().checkpoint_segment());
+  const int64_t recomputed = iterations > 0 ? (iterations - 1) / segment * segment : 0;
   NetFlops step;
   step.enc5 = 3 * fwd.enc5;
-  step.reg2 = 4 * fwd.reg2;
+  step.reg2 = (3 + double(recomputed) / double(std::max<int64_t>(iterations, 1))) * fwd.reg2;
 
   // Rounds of floor, fused step and operator step back to back, each ratio taken within its
   // round: the machine's speed drifts (a shared VM host) more than the figures differ.

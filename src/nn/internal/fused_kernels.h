@@ -5,7 +5,7 @@
 ///
 /// A volume is stored channels-last with a one-voxel zero halo, so that every tap of a kernel
 /// reads inside the buffer without bounds checks; kernels are packed so that one tap and input
-/// channel is a contiguous row of output channels, padded to whole vector registers.
+/// channel is a contiguous row of output channels, padded as packedWidth says.
 
 #include <torch/torch.h>
 
@@ -18,39 +18,79 @@
 
 namespace semfuse::nn::internal::fused {
 
-/// 32 bytes of T: one 256-bit register with AVX2 / AVX-512VL (8 floats or 4 doubles), and for
-/// float a 128-bit half (4 floats). GCC's vector extension lowers them to whatever the target
-/// has. Outputs are packed to multiples of 4 values: K = 12 labels and their 3K = 36 dual
-/// components are then 1.5 and 4.5 registers of floats with no lane wasted (whole 256-bit
-/// registers would waste 25 % and 10 %; 512-bit ones 25 % and 25 %, and AMD Zen 4 executes
-/// 512-bit FMAs at half the rate of 256-bit ones anyway).
+/// The vector registers the kernels use: 64, 32 and 16 bytes of T.
 template <typename T>
 struct Simd {
-  typedef T vec __attribute__((vector_size(32)));
-  typedef T half __attribute__((vector_size(16)));
-  static constexpr int lanes = 32 / sizeof(T);
-  static constexpr int granule = 4;  ///< values per voxel are packed to multiples of this
+  static constexpr int wide = 64 / sizeof(T), mid = 32 / sizeof(T), narrow = 16 / sizeof(T);
 };
 
 /// Output widths up to 96 values (3K ≤ 96: K ≤ 32); the projection works in groups of 8 labels.
 constexpr int kMaxWidth = 96;
 constexpr int kMaxLabels = 32;
 
-/// n values per voxel packed for the kernels: rounded up to Simd<T>::granule.
+/// n output values per voxel as the kernels pack them: rounded up to 4, then to a whole
+/// 64-byte register where more than a 32-byte one would be left over. For floats, K = 12
+/// labels become one register of 16 (four lanes of zero weights) instead of 8 + 4, and their
+/// 3K = 36 dual components 16 + 16 + 4: the fewest FMAs per input value where 512-bit FMAs
+/// run at full rate, and never more 256-bit halves than the tightest packing where they are
+/// split in two.
 template <typename T>
 int64_t packedWidth(int64_t n) {
-  constexpr int g = Simd<T>::granule;
-  return (n + g - 1) / g * g;
+  const int64_t four = (n + 3) / 4 * 4;
+  return four % Simd<T>::wide > Simd<T>::mid ? (four + Simd<T>::wide - 1) / Simd<T>::wide * Simd<T>::wide : four;
 }
 
-/// W values as NV whole registers plus, if W is not a multiple of the lanes, one half register.
+/// W values of T held in vector registers: as many 64-byte vectors as fit, then at most one
+/// 32-byte and one 16-byte vector (W = 36 floats: 16 + 16 + 4; W = 24: 16 + 8). GCC's vector
+/// extension lowers them to whatever the target has. Why not 32-byte vectors only: where
+/// 512-bit FMAs run at the rate of 256-bit ones (AMD Zen 5, Intel's server cores), the 36-wide
+/// dual kernel and weight gradient issue 3 FMAs per input value instead of 5; where they are
+/// split in two (Zen 4) the count of 256-bit halves is the same either way.
 template <typename T, int W>
-struct Split {
-  static constexpr int lanes = Simd<T>::lanes;
-  static constexpr int whole = W / lanes;
-  static constexpr bool has_half = W % lanes != 0;
-  static constexpr int registers = whole + (has_half ? 1 : 0);
-  static_assert(W % Simd<T>::granule == 0 && (!has_half || W % lanes == lanes / 2), "unsupported width");
+struct Lanes {
+  typedef T wide __attribute__((vector_size(64)));
+  typedef T mid __attribute__((vector_size(32)));
+  typedef T narrow __attribute__((vector_size(16)));
+  static constexpr int kWide = Simd<T>::wide, kMid = Simd<T>::mid, kNarrow = Simd<T>::narrow;
+  static constexpr int whole = W / kWide;
+  static constexpr bool has_mid = W % kWide >= kMid;
+  static constexpr bool has_narrow = W % kMid != 0;
+  static constexpr int registers = whole + (has_mid ? 1 : 0) + (has_narrow ? 1 : 0);
+  static_assert(W % 4 == 0 && (W % kMid == 0 || W % kMid == kNarrow), "unsupported width");
+
+  wide w[whole > 0 ? whole : 1];
+  mid m;
+  narrow n;
+
+  void zero() {
+    for (int v = 0; v < whole; ++v) w[v] = wide{};
+    if constexpr (has_mid) m = mid{};
+    if constexpr (has_narrow) n = narrow{};
+  }
+  void load(const T* p) {
+    for (int v = 0; v < whole; ++v) std::memcpy(&w[v], p + v * kWide, sizeof(wide));
+    if constexpr (has_mid) std::memcpy(&m, p + whole * kWide, sizeof(mid));
+    if constexpr (has_narrow) std::memcpy(&n, p + whole * kWide + (has_mid ? kMid : 0), sizeof(narrow));
+  }
+  void store(T* p) const {
+    for (int v = 0; v < whole; ++v) std::memcpy(p + v * kWide, &w[v], sizeof(wide));
+    if constexpr (has_mid) std::memcpy(p + whole * kWide, &m, sizeof(mid));
+    if constexpr (has_narrow) std::memcpy(p + whole * kWide + (has_mid ? kMid : 0), &n, sizeof(narrow));
+  }
+  /// Keeps the values in registers: otherwise GCC folds each use of a row loaded once (the
+  /// weights) into a memory operand of its FMA, and a loop of R·registers FMAs becomes bound by
+  /// its R + R·registers loads.
+  void pin() {
+    for (int v = 0; v < whole; ++v) __asm__("" : "+v"(w[v]));
+    if constexpr (has_mid) __asm__("" : "+v"(m));
+    if constexpr (has_narrow) __asm__("" : "+v"(n));
+  }
+  /// this += s · x
+  void fma(T s, const Lanes& x) {
+    for (int v = 0; v < whole; ++v) w[v] += s * x.w[v];
+    if constexpr (has_mid) m += s * x.m;
+    if constexpr (has_narrow) n += s * x.n;
+  }
 };
 
 /// R consecutive voxels of a row of the 2×2×2 convolution: out[r][o] = Σ_d Σ_j w[d][j][o] ·
@@ -59,44 +99,20 @@ struct Split {
 template <typename T, int W, int R, typename Epilogue>
 inline void convGroup(const T* in, const int64_t* off, int64_t stride, int cin, const T* w, int64_t first,
                       int skip, Epilogue& epi) {
-  using vec = typename Simd<T>::vec;
-  using half = typename Simd<T>::half;
-  using S = Split<T, W>;
-  constexpr int NV = S::whole, lanes = S::lanes;
-  vec acc[R][NV > 0 ? NV : 1];
-  half acc_h[R];
-  for (int r = 0; r < R; ++r) {
-    for (int v = 0; v < NV; ++v) acc[r][v] = vec{};
-    acc_h[r] = half{};
-  }
+  Lanes<T, W> acc[R];
+  for (int r = 0; r < R; ++r) acc[r].zero();
   for (int d = 0; d < 8; ++d) {
     const T* p = in + off[d];
     const T* wd = w + int64_t(d) * cin * W;
     for (int j = 0; j < cin; ++j) {
-      vec wv[NV > 0 ? NV : 1];
-      half wh{};
-      for (int v = 0; v < NV; ++v) {
-        std::memcpy(&wv[v], wd + j * W + v * lanes, sizeof(vec));
-        // Keep the weights in registers: otherwise GCC folds each use into a memory operand of
-        // its FMA and the loop becomes bound by loads (R + R·NV per R·NV FMAs) instead of FMAs.
-        __asm__("" : "+v"(wv[v]));
-      }
-      if constexpr (S::has_half) {
-        std::memcpy(&wh, wd + j * W + NV * lanes, sizeof(half));
-        __asm__("" : "+v"(wh));
-      }
-      for (int r = 0; r < R; ++r) {
-        const T s = p[r * stride + j];
-        for (int v = 0; v < NV; ++v) acc[r][v] += s * wv[v];
-        if constexpr (S::has_half) acc_h[r] += s * wh;
-      }
+      Lanes<T, W> wv;
+      wv.load(wd + j * W);
+      wv.pin();
+      for (int r = 0; r < R; ++r) acc[r].fma(p[r * stride + j], wv);
     }
   }
-  alignas(32) T out[R][W];
-  for (int r = 0; r < R; ++r) {
-    for (int v = 0; v < NV; ++v) std::memcpy(&out[r][v * lanes], &acc[r][v], sizeof(vec));
-    if constexpr (S::has_half) std::memcpy(&out[r][NV * lanes], &acc_h[r], sizeof(half));
-  }
+  alignas(64) T out[R][W];
+  for (int r = 0; r < R; ++r) acc[r].store(&out[r][0]);
   epi(first + skip, &out[skip][0], R - skip);
 }
 
@@ -105,7 +121,7 @@ inline void convGroup(const T* in, const int64_t* off, int64_t stride, int cin, 
 template <typename T, int W, typename Epilogue>
 void convRow(const T* in, const int64_t* off, int64_t stride, int cin, const T* w, int64_t count,
              Epilogue& epi) {
-  constexpr int NR = Split<T, W>::registers;
+  constexpr int NR = Lanes<T, W>::registers;
   constexpr int R = NR <= 2 ? 8 : NR <= 3 ? 6 : NR <= 6 ? 4 : 2;
   if (count < R) {
     for (int64_t x = 0; x < count; ++x) convGroup<T, W, 1>(in + x * stride, off, stride, cin, w, x, 0, epi);
@@ -123,8 +139,7 @@ void convRow(const T* in, const int64_t* off, int64_t stride, int cin, const T* 
   }
 }
 
-/// The widths the kernels are compiled for: packedWidth values up to kMaxWidth, of which float
-/// uses half registers only where the width needs one.
+/// The widths the kernels are compiled for: packedWidth values up to kMaxWidth.
 #define SEMFUSE_FUSED_WIDTHS(X)                                                                     \
   X(4) X(8) X(12) X(16) X(20) X(24) X(28) X(32) X(36) X(40) X(44) X(48) X(52) X(56) X(60) X(64) \
   X(68) X(72) X(76) X(80) X(84) X(88) X(92) X(96)
@@ -154,45 +169,28 @@ void convRowDispatch(int64_t width, const T* in, const int64_t* off, int64_t str
 template <typename T, int W>
 void weightGradientRow(const T* a, int64_t a_stride, const T* b, int64_t cin, const int64_t* shift, int64_t count,
                        T* acc) {
-  using vec = typename Simd<T>::vec;
-  using half = typename Simd<T>::half;
-  using S = Split<T, W>;
-  constexpr int NV = S::whole, lanes = S::lanes, NR = S::registers;
+  constexpr int NR = Lanes<T, W>::registers;
   constexpr int IB = NR <= 2 ? 8 : NR <= 3 ? 6 : NR <= 5 ? 4 : NR <= 8 ? 2 : 1;
   for (int d = 0; d < 8; ++d) {
     const T* bd = b + shift[d];
     for (int64_t i0 = 0; i0 < cin; i0 += IB) {
       const int ib = static_cast<int>(std::min<int64_t>(IB, cin - i0));
-      vec s[IB][NV > 0 ? NV : 1];
-      half sh[IB];
+      Lanes<T, W> s[IB];
       for (int ii = 0; ii < IB; ++ii) {
-        T* row = acc + (d * cin + i0 + ii) * W;
-        for (int v = 0; v < NV; ++v) s[ii][v] = vec{};
-        sh[ii] = half{};
-        if (ii >= ib) continue;
-        for (int v = 0; v < NV; ++v) std::memcpy(&s[ii][v], row + v * lanes, sizeof(vec));
-        if constexpr (S::has_half) std::memcpy(&sh[ii], row + NV * lanes, sizeof(half));
+        if (ii < ib) s[ii].load(acc + (d * cin + i0 + ii) * W);
+        else s[ii].zero();
       }
       auto accumulate = [&](int n) {
         for (int64_t x = 0; x < count; ++x) {
-          vec av[NV > 0 ? NV : 1];
-          half ah{};
-          for (int v = 0; v < NV; ++v) std::memcpy(&av[v], a + x * a_stride + v * lanes, sizeof(vec));
-          if constexpr (S::has_half) std::memcpy(&ah, a + x * a_stride + NV * lanes, sizeof(half));
+          Lanes<T, W> av;
+          av.load(a + x * a_stride);
           const T* bx = bd + x * cin + i0;
-          for (int ii = 0; ii < n; ++ii) {
-            for (int v = 0; v < NV; ++v) s[ii][v] += bx[ii] * av[v];
-            if constexpr (S::has_half) sh[ii] += bx[ii] * ah;
-          }
+          for (int ii = 0; ii < n; ++ii) s[ii].fma(bx[ii], av);
         }
       };
       if (ib == IB) accumulate(IB);  // a constant trip count: the inner loops unroll
       else accumulate(ib);
-      for (int ii = 0; ii < ib; ++ii) {
-        T* row = acc + (d * cin + i0 + ii) * W;
-        for (int v = 0; v < NV; ++v) std::memcpy(row + v * lanes, &s[ii][v], sizeof(vec));
-        if constexpr (S::has_half) std::memcpy(row + NV * lanes, &sh[ii], sizeof(half));
-      }
+      for (int ii = 0; ii < ib; ++ii) s[ii].store(acc + (d * cin + i0 + ii) * W);
     }
   }
 }
