@@ -11,6 +11,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace semfuse::fusion {
 
@@ -30,6 +31,8 @@ struct FrameView {
 struct DenseLayout {
   static constexpr bool kStoresFree = true;
   static constexpr bool kAttachesSurface = false;
+  /// A box's last tile in x may end inside a storage row (grid sizes that are not multiples of 4).
+  static constexpr bool kCutRows = true;
   const core::Grid* grid;
   float* data_term;  // null for plain TSDF
   uint32_t* count;
@@ -62,6 +65,8 @@ struct SurfaceTarget {
 struct BlockLayout {
   static constexpr bool kStoresFree = false;
   static constexpr bool kAttachesSurface = true;
+  /// A block's rows are whole tiles, all of them this thread's (a crop only leaves lanes out).
+  static constexpr bool kCutRows = false;
   const core::VoxelLattice* lattice;
   Eigen::Vector3i first;  // lattice voxel of the block's local (0, 0, 0)
   // The surface tier: null until the block has one.
@@ -102,16 +107,30 @@ struct BandOptions {
   bool carve;
 };
 
-/// Calls row(bits, first) for each of the tile's 16 rows of four lanes (contiguous in every
-/// layout) that holds a lane of `lanes`: bit i of `bits` is the row's lane i, `first` the storage
-/// index of its first lane. Most free-space tiles have nearly every lane set, and the per-lane
-/// loops spent their time on the bit scans and the index arithmetic, not the updates.
-template <typename Row>
-inline void forEachRow(const internal::TileIndex& at, uint64_t lanes, Row&& row) {
+/// A whole row of four lanes, as forEachRow passes its width: a compile-time 4.
+using WholeRow = std::integral_constant<int, 4>;
+template <typename Width>
+inline constexpr bool kWholeRow = std::is_same_v<Width, WholeRow>;
+
+template <typename Width, typename Row>
+inline void forEachRowOfWidth(const internal::TileIndex& at, uint64_t lanes, Width width, Row& row) {
   for (int r = 0; r < 16; ++r) {
     const uint32_t bits = static_cast<uint32_t>(lanes >> (4 * r)) & 0xFu;
-    if (bits) row(bits, at.first + (r & 3) * at.row + (r >> 2) * at.slice);
+    if (bits) row(bits, at.first + (r & 3) * at.row + (r >> 2) * at.slice, r, width);
   }
+}
+
+/// Calls row(bits, first, r, width) for each row r of the tile's 16 rows of four lanes (lanes
+/// 4r … 4r + 3, contiguous in every layout) that holds a lane of `lanes`: bit i of `bits` is the
+/// row's lane i, `first` the storage index of its first lane, `width` the lanes it may touch:
+/// WholeRow, or TileIndex::width where the layout's storage rows can be cut by a box's edge
+/// (Layout::kCutRows: the slots after it are other voxels', perhaps another thread's). Most
+/// free-space tiles have nearly every lane set, and the per-lane loops spent their time on the
+/// bit scans and the index arithmetic, not the updates.
+template <typename Layout, typename Row>
+inline void forEachRow(const internal::TileIndex& at, uint64_t lanes, Row&& row) {
+  if (!Layout::kCutRows || at.width == 4) forEachRowOfWidth(at, lanes, WholeRow{}, row);
+  else forEachRowOfWidth(at, lanes, at.width, row);
 }
 
 /// Bit i of the row's four bits, as a 0/1 integer and float each: the row-wise updates add
@@ -133,12 +152,12 @@ inline constexpr RowBits kRowBits;
 /// front of the band) takes the truncated +δ into its TSDF average, four lanes of a row at once.
 template <typename Layout>
 inline void carveLanes(const Layout& vol, const BandOptions& o, const internal::TileIndex& at, uint64_t lanes) {
-  forEachRow(at, lanes, [&](uint32_t bits, int64_t first) {
+  forEachRow<Layout>(at, lanes, [&](uint32_t bits, int64_t first, int, auto width) {
     float* tsdf = vol.tsdf + first;
     float* weight = vol.weight + first;
     const uint32_t* on = kRowBits.on[bits];
     const float* add = kRowBits.weight[bits];
-    for (int i = 0; i < 4; ++i) {
+    for (int i = 0; i < width; ++i) {
       const float w = weight[i];
       const float carved = std::fma(tsdf[i], w, o.band) / (w + 1.f);
       tsdf[i] = on[i] ? carved : tsdf[i];
@@ -167,14 +186,18 @@ inline void carveFree(const Layout& vol, const BandOptions& o, const internal::T
 /// Counts one observation for each lane in `lanes`.
 template <typename Layout>
 inline void countLanes(const Layout& vol, const internal::TileIndex& at, uint64_t lanes) {
-  forEachRow(at, lanes, [&](uint32_t bits, int64_t first) {
-    // As one four-lane vector (GCC does not vectorise the four-lane loop itself).
-    typedef uint32_t Lanes4 __attribute__((vector_size(16)));
-    Lanes4 c, on;
-    std::memcpy(&c, vol.count + first, sizeof c);
-    std::memcpy(&on, kRowBits.on[bits], sizeof on);
-    c += on;
-    std::memcpy(vol.count + first, &c, sizeof c);
+  forEachRow<Layout>(at, lanes, [&](uint32_t bits, int64_t first, int, auto width) {
+    if constexpr (kWholeRow<decltype(width)>) {
+      // As one four-lane vector (GCC does not vectorise the four-lane loop itself).
+      typedef uint32_t Lanes4 __attribute__((vector_size(16)));
+      Lanes4 c, on;
+      std::memcpy(&c, vol.count + first, sizeof c);
+      std::memcpy(&on, kRowBits.on[bits], sizeof on);
+      c += on;
+      std::memcpy(vol.count + first, &c, sizeof c);
+    } else {
+      for (int i = 0; i < width; ++i) vol.count[first + i] += kRowBits.on[bits][i];
+    }
   });
 }
 
@@ -276,7 +299,7 @@ int64_t integrateFreeBox(const Layout& vol, const BandOptions& o, const Eigen::V
     lanes |= uint64_t((l & 3) < n.x() && ((l >> 2) & 3) < n.y() && (l >> 4) < n.z()) << l;
   const int64_t first = vol.rowStart(lo.x(), lo.y(), lo.z());
   const internal::TileIndex at{first, vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - first,
-                               vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - first};
+                               vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - first, n.x()};
   return integrateFreeLanes<true>(vol, o, at, lanes);
 }
 

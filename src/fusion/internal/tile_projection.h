@@ -190,6 +190,10 @@ inline void projectFreeTile(const ProjectionFrame& f, const Eigen::Vector3f& p0,
 /// Where a tile's lanes are stored: the layout's index of lane v.
 struct TileIndex {
   int64_t first, row, slice;
+  /// Lanes of each row inside the box: 4, except in the last tile of a dense grid whose x size
+  /// is not a multiple of 4, where the row's other storage slots are other voxels' (the next
+  /// row's, or past the grid's end).
+  int width = 4;
   int64_t operator()(int lane) const { return first + (lane & 3) + ((lane >> 2) & 3) * row + (lane >> 4) * slice; }
 };
 
@@ -220,7 +224,7 @@ void forEachTile(const Layout& vol, const ProjectionFrame& f, const Eigen::Vecto
           projectFreeTile(f, p0, step_x, step_y, step_z, n, &t);
         else
           projectTile(f, p0, step_x, step_y, step_z, n, &t);
-        if (t.band | t.free) visit(TileIndex{vol.rowStart(i, j, k), row, slice}, t);
+        if (t.band | t.free) visit(TileIndex{vol.rowStart(i, j, k), row, slice, n.x()}, t);
       }
 }
 
