@@ -72,7 +72,7 @@ class BasicFusedPrimalDual {
   Record run(int64_t iterations, int64_t segment);
 
   /// The gradients of ⟨grad_u0, u₀⟩, u₀ the finest primal after the run that produced
-  /// `checkpoints`, with respect to the encoded data terms and the regulariser kernels.
+  /// `record`, with respect to the encoded data terms and the regulariser kernels.
   struct Gradients {
     std::vector<torch::Tensor> f_tilde;  ///< per level, [1, K, D_ℓ, H_ℓ, W_ℓ]
     std::vector<torch::Tensor> w1, w2;   ///< per level, [3K, K, 2, 2, 2]; w2 undefined at the coarsest
@@ -107,13 +107,6 @@ class BasicFusedPrimalDual {
   /// voxel and label the projection's factor 1/max(‖m + σ·(…)‖, 1) (< 1 where it was active).
   using Tape = std::vector<std::vector<T>>;
 
- public:
-  struct Segment {
-    std::vector<Snapshot> states;
-    std::vector<Tape> tapes;
-  };
-
- private:
   /// Adjoints of one level's variables (same layouts; the padded ones keep a zero halo) and the
   /// gradient accumulators.
   struct Adjoint {
@@ -167,6 +160,12 @@ class BasicFusedPrimalDual {
     std::vector<T> scratch_k, scratch_3k, coarse_k, coarse_3k;
   };
   Workspace ws_;
+};
+
+template <typename T>
+struct BasicFusedPrimalDual<T>::Segment {
+  std::vector<Snapshot> states;
+  std::vector<Tape> tapes;
 };
 
 /// The float solver that reconstruct runs.
