@@ -240,6 +240,44 @@ TEST(FusedSolve, RecordsOfSolvesHeldAtOnceStayTheirOwn) {
   }
 }
 
+// The pooled segment buffers are reshaped for each solver: after a one-level solve has
+// returned its buffers, a three-level one (more levels per tape, other sizes) reuses them and
+// still matches autograd through the operators. (Each CTest case runs in its own process, so
+// only a test that runs both solves in one process sees a buffer left by another network.)
+TEST(FusedSolve, PooledBuffersServeSolversOfAnyShape) {
+  torch::manual_seed(9);
+  auto gradients = [](int64_t K, int64_t levels, int64_t d, bool fused) {
+    PrimalDualNet net(PrimalDualNetOptions(K).levels(levels).iterations(5).checkpoint_segment(2));
+    net->to(torch::kFloat64);
+    std::vector<torch::Tensor> f_tilde;
+    {
+      torch::NoGradGuard no_grad;
+      for (const auto& t : net->encode(torch::randn({1, K, d, d, d}, torch::kFloat64) * 2.0))
+        f_tilde.push_back(t.detach().requires_grad_(true));
+    }
+    const torch::Tensor weights = torch::randn({1, K, d, d, d}, torch::kFloat64);
+    torch::Tensor u;
+    if (fused) {
+      u = fusedSolve(*net, f_tilde);
+    } else {
+      PrimalDualState state = net->initialState(f_tilde);
+      for (int i = 0; i < 5; ++i) net->iterate(state, f_tilde);
+      u = state.u[0];
+    }
+    return torch::autograd::grad({(u * weights).sum()}, {f_tilde[0], net->level(0)->w1});
+  };
+  gradients(3, 1, 4, true);  // leaves one-level buffers in the pool
+  torch::manual_seed(10);
+  const auto fused = gradients(12, 3, 8, true);
+  torch::manual_seed(10);
+  const auto operators = gradients(12, 3, 8, false);
+  for (size_t i = 0; i < fused.size(); ++i) {
+    const double scale = operators[i].abs().max().item<double>();
+    EXPECT_GT(scale, 1e-6);
+    EXPECT_LE((fused[i] - operators[i]).abs().max().item<double>(), 1e-9 * scale) << "gradient " << i;
+  }
+}
+
 // The network's forward (and so training) runs the fused solve; its gradients reach the data
 // term's encoders through it.
 TEST(FusedSolve, ForwardRunsItAndGradientsReachTheEncoders) {

@@ -59,7 +59,9 @@ std::shared_ptr<typename BasicFusedPrimalDual<T>::Segment> BasicFusedPrimalDual<
 template <typename T>
 void BasicFusedPrimalDual<T>::runSegment(int64_t n, Segment& s) {
   s.states.resize(static_cast<size_t>(n + 1));
-  s.tapes.resize(static_cast<size_t>(n), Tape(levels_.size()));
+  // The buffers may come from a solver with another number of levels (the pool is shared).
+  s.tapes.resize(static_cast<size_t>(n));
+  for (Tape& tape : s.tapes) tape.resize(levels_.size());
   snapshot(s.states[0]);
   for (int64_t j = 0; j < n; ++j) {
     tape_ = &s.tapes[static_cast<size_t>(j)];
