@@ -241,7 +241,6 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
   if (blocks.slots.empty()) return;
   if (!blocks.culler) throw std::invalid_argument("FeatureExtractor::extract: the blocks were not allocated for this frame");
   const FeatureFrame f(frame, K, stereo_baseline_m, lattice.voxel_size_m, options_);
-  const internal::BlockCuller& culler = *blocks.culler;
   const int64_t n = static_cast<int64_t>(blocks.slots.size());
 #pragma omp parallel for schedule(dynamic, 4)
   for (int64_t i = 0; i < n; ++i) {
@@ -253,11 +252,9 @@ void FeatureExtractor::extract(const core::Frame& frame, const core::PinholeIntr
       lo = lo.cwiseMax(crop->lo);
       hi = hi.cwiseMin(crop->hi);
     }
+    // The block whole, as the integration updates it.
     const BlockFeatureLayout out{&lattice, first, b.features.get(), nullptr, b.ncc_count.get()};
-    culler.visitSubBlocks(lo, hi,
-                          [&](const Eigen::Vector3i& slo, const Eigen::Vector3i& shi, internal::BlockCuller::Update) {
-                            f.accumulate(out, slo, shi);
-                          });
+    f.accumulate(out, lo, hi);
   }
 }
 

@@ -288,21 +288,6 @@ int64_t integrateFrontBox(const Layout& vol, const FrameView& f, const BandOptio
   return updated;
 }
 
-/// The update of a box the culler found to be certainly free space (BlockCuller::Reach::all_free):
-/// every voxel gets the free-space observation, without projecting it. The box is one 4³
-/// sub-block (BlockCuller::visitSubBlocks), hence one tile, its lanes those inside the box.
-template <typename Layout>
-int64_t integrateFreeBox(const Layout& vol, const BandOptions& o, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
-  const Eigen::Vector3i n = hi - lo;
-  uint64_t lanes = 0;
-  for (int l = 0; l < internal::TileSamples::kLanes; ++l)
-    lanes |= uint64_t((l & 3) < n.x() && ((l >> 2) & 3) < n.y() && (l >> 4) < n.z()) << l;
-  const int64_t first = vol.rowStart(lo.x(), lo.y(), lo.z());
-  const internal::TileIndex at{first, vol.rowStart(lo.x(), lo.y() + 1, lo.z()) - first,
-                               vol.rowStart(lo.x(), lo.y(), lo.z() + 1) - first, n.x()};
-  return integrateFreeLanes<true>(vol, o, at, lanes);
-}
-
 template <typename Layout>
 using BoxFn = int64_t (*)(const Layout&, const FrameView&, const BandOptions&, const Eigen::Vector3i&,
                           const Eigen::Vector3i&);
@@ -331,7 +316,6 @@ template <typename Layout>
 int64_t integrateSubBox(Update update, BoxFn<Layout> box_fn, const Layout& vol, const FrameView& f,
                         const BandOptions& o, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
   switch (update) {
-    case Update::kAllFree: return integrateFreeBox(vol, o, lo, hi);
     case Update::kFrontOfBand: return integrateFrontBox(vol, f, o, lo, hi);
     case Update::kProject: break;
   }
@@ -598,14 +582,9 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
         visited += int64_t(shi.x() - slo.x()) * (shi.y() - slo.y()) * (shi.z() - slo.z());
         updated += integrateSubBox(update, w.box_fn, vol, w.p.view, o, slo, shi);
       };
-      // A block in front of the band: its sub-blocks' tests would keep nearly all of them and
-      // find nearly none certainly free (real and simulated depth has scattered dropouts), so
-      // it is updated whole — the same updates (each tile projects as in its sub-block),
-      // without the tests.
-      if (visits[v] & 1)
-        box(lo, hi, Update::kFrontOfBand);
-      else
-        w.culler->visitSubBlocks(lo, hi, box);
+      // The block is updated whole, as the allocation's test found it: in front of the band
+      // (each voxel free where its pixel holds valid depth) or projected voxel by voxel.
+      box(lo, hi, visits[v] & 1 ? Update::kFrontOfBand : Update::kProject);
     }
   }
   const int64_t n = static_cast<int64_t>(visits.size());

@@ -46,8 +46,7 @@ class DepthTiles;
 struct FrameBlocks {
   std::vector<int32_t> slots;  ///< every block to visit, allocated
   /// Per slot: the block is in view and certainly in front of the band (free space, or depth
-  /// missing), so the culling of its 4³ sub-blocks could only confirm it; integration projects
-  /// the whole block without testing them.
+  /// missing), so integration reads only its voxels' pixels' validity, not their depth.
   std::vector<uint8_t> in_front;
   size_t first_new = 0;        ///< slots from here on were allocated for this frame
   /// The frame's culling test, built once for allocation, integration and features.
@@ -57,7 +56,7 @@ struct FrameBlocks {
 struct IntegrationStats {
   int64_t blocks_total = 0;      ///< 8³ blocks in the grid (blocks allocated for the frame)
   int64_t blocks_processed = 0;  ///< blocks that survived frustum and depth-range culling
-  int64_t voxels_visited = 0;    ///< voxels projected (those of 4³ sub-blocks kept by culling)
+  int64_t voxels_visited = 0;    ///< voxels projected (those of the blocks kept by culling)
   int64_t voxels_updated = 0;    ///< voxels whose data term or TSDF changed
 };
 

@@ -76,19 +76,16 @@ BlockCuller::Reach BlockCuller::reach(const Eigen::Vector3i& lo, const Eigen::Ve
     v1 = std::min(h - 1, static_cast<int>(std::floor(vmax + 0.5)) + 1);
     if (u0 > u1 || v0 > v1) return {};
   }
-  float dmin, dmax, all_min;
-  if (!tiles_->range(u0, v0, u1, v1, &dmin, &dmax, &all_min)) return {};
+  float dmin, dmax;
+  if (!tiles_->range(u0, v0, u1, v1, &dmin, &dmax)) return {};
   const double slack = band_ + 1e-3;  // single-precision voxel loops, see above
   Reach r;
   r.band = zmax >= dmin - slack && zmin <= dmax + slack;
   r.free = zmin < dmax - band_ + 1e-3;
-  // Certainly free: the footprint (with its pixel of slack) lies inside the image, unclipped,
-  // and holds valid depth everywhere beyond the box's far corner plus the band.
-  const bool inside = !behind && zmin >= min_depth_ + 1e-3 && std::floor(umin + 0.5) - 1 >= 0 &&
-                      std::floor(umax + 0.5) + 1 <= w - 1 && std::floor(vmin + 0.5) - 1 >= 0 &&
-                      std::floor(vmax + 0.5) + 1 <= h - 1;
-  r.in_view = inside;
-  r.all_free = inside && all_min > zmax + slack;
+  // In view: the footprint (with its pixel of slack) lies inside the image, unclipped.
+  r.in_view = !behind && zmin >= min_depth_ + 1e-3 && std::floor(umin + 0.5) - 1 >= 0 &&
+              std::floor(umax + 0.5) + 1 <= w - 1 && std::floor(vmin + 0.5) - 1 >= 0 &&
+              std::floor(vmax + 0.5) + 1 <= h - 1;
   return r;
 }
 
