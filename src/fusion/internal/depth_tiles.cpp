@@ -17,21 +17,18 @@ DepthTiles::DepthTiles(const core::DepthImage& depth, float min_m, float max_m) 
   base.min.assign(static_cast<size_t>(base.tiles_x) * base.tiles_y,
                   std::numeric_limits<float>::infinity());
   base.max.assign(base.min.size(), 0.f);
-  base.min_all.assign(base.min.size(), std::numeric_limits<float>::infinity());
-  // Per band of kTile rows: the column-wise min / max / min-with-invalid-as-0 (vectorised
+  // Per band of kTile rows: the column-wise min / max (vectorised
   // across the row), then the minimum of each tile's kTile columns. This runs once per frame
   // on the integration's serial path; a per-pixel update of the tile was its largest cost.
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  std::vector<float> col_min(static_cast<size_t>(w)), col_max(static_cast<size_t>(w)), col_all(static_cast<size_t>(w));
+  std::vector<float> col_min(static_cast<size_t>(w)), col_max(static_cast<size_t>(w));
   const size_t num_pixels = static_cast<size_t>(w) * h;
   std::vector<uint8_t> valid_bytes((num_pixels + 31) / 32 * 32, 0);
   for (int ty = 0; ty < base.tiles_y; ++ty) {
     std::fill(col_min.begin(), col_min.end(), kInf);
     std::fill(col_max.begin(), col_max.end(), 0.f);
-    std::fill(col_all.begin(), col_all.end(), kInf);
     float* cmin = col_min.data();
     float* cmax = col_max.data();
-    float* call = col_all.data();
     for (int v = ty * kTile; v < std::min(h, (ty + 1) * kTile); ++v) {
       const float* row = depth.row(v);
       uint8_t* vb = valid_bytes.data() + static_cast<size_t>(v) * w;
@@ -44,20 +41,17 @@ DepthTiles::DepthTiles(const core::DepthImage& depth, float min_m, float max_m) 
         const float lo = valid ? d : kInf, hi = valid ? d : 0.f;
         cmin[u] = lo < cmin[u] ? lo : cmin[u];
         cmax[u] = hi > cmax[u] ? hi : cmax[u];
-        call[u] = hi < call[u] ? hi : call[u];
       }
     }
     const size_t at = static_cast<size_t>(ty) * base.tiles_x;
     for (int tx = 0; tx < base.tiles_x; ++tx) {
-      float mn = kInf, mx = 0.f, ma = kInf;
+      float mn = kInf, mx = 0.f;
       for (int u = tx * kTile; u < std::min(w, (tx + 1) * kTile); ++u) {
         mn = std::min(mn, cmin[u]);
         mx = std::max(mx, cmax[u]);
-        ma = std::min(ma, call[u]);
       }
       base.min[at + tx] = mn;
       base.max[at + tx] = mx;
-      base.min_all[at + tx] = ma;
     }
   }
   levels_.push_back(std::move(base));
@@ -78,14 +72,12 @@ DepthTiles::DepthTiles(const core::DepthImage& depth, float min_m, float max_m) 
     c.tiles_y = (f.tiles_y + 1) / 2;
     c.min.assign(static_cast<size_t>(c.tiles_x) * c.tiles_y, std::numeric_limits<float>::infinity());
     c.max.assign(c.min.size(), 0.f);
-    c.min_all.assign(c.min.size(), std::numeric_limits<float>::infinity());
     for (int ty = 0; ty < f.tiles_y; ++ty)
       for (int tx = 0; tx < f.tiles_x; ++tx) {
         const size_t src = static_cast<size_t>(ty) * f.tiles_x + tx;
         const size_t dst = static_cast<size_t>(ty / 2) * c.tiles_x + tx / 2;
         c.min[dst] = std::min(c.min[dst], f.min[src]);
         c.max[dst] = std::max(c.max[dst], f.max[src]);
-        c.min_all[dst] = std::min(c.min_all[dst], f.min_all[src]);
       }
     levels_.push_back(std::move(c));
   }

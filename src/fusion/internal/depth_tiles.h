@@ -21,29 +21,25 @@ class DepthTiles {
   DepthTiles(const core::DepthImage& depth, float min_m, float max_m);
 
   /// Valid-depth range over the pixel rectangle [u0,u1]×[v0,v1] (inclusive, clipped by the
-  /// caller). Returns false when it holds no valid depth. `all_min`, when given, receives the
-  /// minimum with invalid pixels counted as depth 0: > 0 exactly when every pixel is valid.
-  bool range(int u0, int v0, int u1, int v1, float* dmin, float* dmax, float* all_min = nullptr) const {
+  /// caller). Returns false when it holds no valid depth.
+  bool range(int u0, int v0, int u1, int v1, float* dmin, float* dmax) const {
     const int extent = std::max(u1 - u0, v1 - v0) + 1;
     size_t level = 0;
     while (level + 1 < levels_.size() && (kTile << level) * 3 < extent) ++level;
     const Level& l = levels_[level];
     const int size = kTile << level;
     const int tu0 = u0 / size, tu1 = u1 / size, tv0 = v0 / size, tv1 = v1 / size;
-    float lo = std::numeric_limits<float>::infinity(), hi = 0, lo_all = lo;
+    float lo = std::numeric_limits<float>::infinity(), hi = 0;
     for (int tv = tv0; tv <= tv1; ++tv) {
       const float* mn = &l.min[static_cast<size_t>(tv) * l.tiles_x];
       const float* mx = &l.max[static_cast<size_t>(tv) * l.tiles_x];
-      const float* ma = &l.min_all[static_cast<size_t>(tv) * l.tiles_x];
       for (int tu = tu0; tu <= tu1; ++tu) {
         lo = std::min(lo, mn[tu]);
         hi = std::max(hi, mx[tu]);
-        lo_all = std::min(lo_all, ma[tu]);
       }
     }
     *dmin = lo;
     *dmax = hi;
-    if (all_min) *all_min = lo_all;
     return hi > 0;
   }
 
@@ -57,7 +53,6 @@ class DepthTiles {
   struct Level {
     int tiles_x = 0, tiles_y = 0;
     std::vector<float> min, max;  ///< +inf / 0 for tiles without valid depth
-    std::vector<float> min_all;   ///< the minimum with invalid pixels as 0
   };
   std::vector<Level> levels_;
   std::vector<uint32_t> valid_bits_;
