@@ -211,13 +211,14 @@ inline void attachSurface(BlockLayout* vol, const BandOptions& o) {
 }
 
 /// The free-space observation for the lanes `free` of the tile at `at` (carved into the TSDF
-/// where there is one); returns their number.
+/// where there is one); returns their number. The lanes `band` (updated by the caller) are
+/// counted in the same pass.
 template <bool kTsdf, typename Layout>
 inline int64_t integrateFreeLanes(const Layout& vol, const BandOptions& o, const internal::TileIndex& at,
-                                  uint64_t free) {
+                                  uint64_t free, uint64_t band = 0) {
   if constexpr (Layout::kStoresFree)
     for (uint64_t m = free; m; m &= m - 1) vol.data_term[vol.channel(at(__builtin_ctzll(m)), o.K - 1)] -= o.free_cost;
-  countLanes(vol, at, free);
+  countLanes(vol, at, free | band);
   if constexpr (kTsdf) carveFree(vol, o, at, free);
   return __builtin_popcountll(free);
 }
@@ -267,8 +268,7 @@ int64_t integrateBox(const Layout& layout, const FrameView& f, const BandOptions
     }
     updated += __builtin_popcountll(t.band);
     if constexpr (kSemantic) {  // plain TSDF: free space is not recorded
-      countLanes(vol, at, t.band);
-      updated += integrateFreeLanes<kTsdf>(vol, o, at, t.free);
+      updated += integrateFreeLanes<kTsdf>(vol, o, at, t.free, t.band);
     }
   });
   return updated;

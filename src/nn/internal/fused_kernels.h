@@ -44,7 +44,7 @@ int64_t packedWidth(int64_t n) {
 /// 32-byte and one 16-byte vector (W = 36 floats: 16 + 16 + 4; W = 24: 16 + 8). GCC's vector
 /// extension lowers them to whatever the target has. Why not 32-byte vectors only: where
 /// 512-bit FMAs run at the rate of 256-bit ones (AMD Zen 5, Intel's server cores), the 36-wide
-/// dual kernel and weight gradient issue 3 FMAs per input value instead of 5; where they are
+/// dual kernel and weight gradient take 3 FMAs per input value instead of 5; where they are
 /// split in two (Zen 4) the count of 256-bit halves is the same either way.
 template <typename T, int W>
 struct Lanes {
