@@ -44,6 +44,7 @@ find_package(tinyobjloader REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+pkg_check_modules(LIBISAL REQUIRED IMPORTED_TARGET libisal)
 # LibTorch (Debian libtorch-dev); only src/nn, tests/nn and bench_nn include it (checked by the
 # ctest `layering`, tests/layering_test.sh).
 find_package(Torch REQUIRED)
@@ -70,7 +71,7 @@ endfunction()
 
 semfuse_module(core PUBLIC_DEPS Eigen3::Eigen OpenMP::OpenMP_CXX)
 semfuse_module(io PUBLIC_DEPS semfuse_core nlohmann_json::nlohmann_json
-               PRIVATE_DEPS ${OpenCV_LIBS} PkgConfig::LIBZIP PkgConfig::LIBDEFLATE ZLIB::ZLIB
+               PRIVATE_DEPS ${OpenCV_LIBS} PkgConfig::LIBZIP PkgConfig::LIBDEFLATE PkgConfig::LIBISAL ZLIB::ZLIB
                             tinyobjloader::tinyobjloader)
 semfuse_module(fusion PUBLIC_DEPS semfuse_core)
 semfuse_module(mesh PUBLIC_DEPS semfuse_core)

@@ -23,7 +23,7 @@ done
 packages=(
   build-essential cmake ninja-build pkg-config ccache git
   libeigen3-dev libopencv-dev libembree-dev libcli11-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libzip-dev libdeflate-dev libnanoflann-dev
+  libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libzip-dev libdeflate-dev libisal-dev libnanoflann-dev
   libtinyobjloader-dev pybind11-dev python3-dev python3-numpy
   libtorch-dev libopenblas0-openmp libgloo-dev
   libopen3d-dev

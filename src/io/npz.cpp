@@ -5,6 +5,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include <omp.h>
+#include <isa-l/crc.h>
+#include <isa-l/igzip_lib.h>
 #include <zip.h>
 #include <zlib.h>
 
@@ -34,9 +36,10 @@ namespace {
 constexpr char kMagic[] = "\x93NUMPY";
 constexpr size_t kMagicSize = 6;
 constexpr size_t kAlignment = 64;  // numpy's ARRAY_ALIGN
-// Deflate level: volumes are tens to hundreds of MB, and level 1 is several times faster than
-// zlib's default 6 for a few percent larger files (the bulk is constant labels or noisy floats).
-constexpr int kDeflateLevel = 1;
+// Deflate level of ISA-L's igzip: volumes are tens to hundreds of MB, mostly runs of zeros and
+// constant labels. Its level 1 deflates them 8-20x faster than zlib's level 1 into files 2-11 %
+// smaller (docs/benchmarks.md); level 0 is no faster and larger, 3 several times slower.
+constexpr uint32_t kDeflateLevel = 1;
 // Entries are deflated in independent pieces of this many input bytes, in parallel: a fixed
 // size, so that the archive's bytes do not depend on the thread count.
 constexpr size_t kDeflatePiece = size_t(4) << 20;
@@ -468,7 +471,7 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
     bool last;
     std::vector<uint8_t> out;
     uint32_t crc = 0;
-    int error = Z_OK;
+    int error = COMP_OK;
     std::string failure;  ///< what a generator threw
   };
   // An entry that views the same bytes as an earlier one (the fused data term of a single
@@ -489,24 +492,24 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
   for (size_t f = 0; f < files.size(); ++f) {
     if (source[f] != f) continue;
     const size_t n = files[f].size;
-    pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}, 0, Z_OK, {}});
+    pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}, 0, COMP_OK, {}});
     // A generated entry's pieces are whole slices.
     const size_t step = files[f].generate && files[f].slice_bytes > 0
                             ? std::max<size_t>(1, kDeflatePiece / files[f].slice_bytes) * files[f].slice_bytes
                             : kDeflatePiece;
     for (size_t off = 0; off < n; off += step)
-      pieces.push_back({f, off, std::min(step, n - off), off + step >= n, {}, 0, Z_OK, {}});
+      pieces.push_back({f, off, std::min(step, n - off), off + step >= n, {}, 0, COMP_OK, {}});
   }
 #pragma omp parallel
   {
     // Each piece deflates into this thread's buffer and keeps only its compressed bytes: a
-    // deflateBound-sized buffer per piece would fault in a fresh page for every input byte.
-    std::vector<uint8_t> scratch, generated;
+    // bound-sized buffer per piece would fault in a fresh page for every input byte.
+    std::vector<uint8_t> scratch, generated, level_buf(ISAL_DEF_LVL1_DEFAULT);
 #pragma omp for schedule(dynamic, 1)
     for (int64_t p = 0; p < int64_t(pieces.size()); ++p) {
       Piece& piece = pieces[size_t(p)];
       const NpyEntry& file = files[piece.file];
-      const Bytef* in = piece.offset == kPreamble ? reinterpret_cast<const Bytef*>(file.preamble.data())
+      const uint8_t* in = piece.offset == kPreamble ? reinterpret_cast<const uint8_t*>(file.preamble.data())
                                                   : file.data + piece.offset;
       if (file.generate && piece.offset != kPreamble) {
         generated.resize(piece.size);
@@ -518,24 +521,27 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
         }
         in = generated.data();
       }
-      piece.crc = uint32_t(crc32(0L, in, uInt(piece.size)));
-      z_stream z{};
-      piece.error = deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
-      if (piece.error != Z_OK) continue;
-      // deflateBound covers Z_FINISH; a sync flush adds at most 6 bytes. Output left pending (no
-      // room) would show as avail_out == 0 and is treated as a failure below.
-      const size_t bound = deflateBound(&z, uLong(piece.size)) + 16;
+      piece.crc = crc32_gzip_refl(0, in, piece.size);
+      // Every piece but the entry's last ends with a full flush: byte-aligned, no history carried
+      // over, so the next piece's blocks follow it directly. Incompressible input becomes stored
+      // blocks (5 bytes per 64 KiB); the bound leaves room for them and the headers.
+      const size_t bound = piece.size + piece.size / 16 + 4096;
       if (scratch.size() < bound) scratch.resize(bound);
-      z.next_in = const_cast<Bytef*>(in);
-      z.avail_in = uInt(piece.size);
+      isal_zstream z;
+      isal_deflate_stateless_init(&z);
+      z.level = kDeflateLevel;
+      z.level_buf = level_buf.data();
+      z.level_buf_size = uint32_t(level_buf.size());
+      z.gzip_flag = IGZIP_DEFLATE;
+      z.flush = piece.last ? NO_FLUSH : FULL_FLUSH;
+      z.end_of_stream = piece.last;
+      z.next_in = const_cast<uint8_t*>(in);
+      z.avail_in = uint32_t(piece.size);
       z.next_out = scratch.data();
-      z.avail_out = uInt(bound);
-      const int flush = piece.last ? Z_FINISH : Z_SYNC_FLUSH;
-      const int rc = deflate(&z, flush);
-      if (rc != (piece.last ? Z_STREAM_END : Z_OK) || z.avail_in != 0 || z.avail_out == 0)
-        piece.error = rc == Z_OK || rc == Z_STREAM_END ? Z_BUF_ERROR : rc;
-      piece.out.assign(scratch.begin(), scratch.begin() + (bound - z.avail_out));
-      deflateEnd(&z);
+      z.avail_out = uint32_t(bound);
+      piece.error = isal_deflate_stateless(&z);
+      if (piece.error == COMP_OK && z.avail_in != 0) piece.error = STATELESS_OVERFLOW;
+      piece.out.assign(scratch.begin(), scratch.begin() + z.total_out);
     }
   }
   std::vector<DeflatedEntry> entries(files.size());
@@ -546,8 +552,8 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
   for (Piece& piece : pieces) {
     if (!piece.failure.empty())
       throw std::runtime_error("cannot produce " + files[piece.file].name + ": " + piece.failure);
-    if (piece.error != Z_OK)
-      throw std::runtime_error("zlib cannot deflate " + files[piece.file].name + " (error " +
+    if (piece.error != COMP_OK)
+      throw std::runtime_error("cannot deflate " + files[piece.file].name + " (ISA-L error " +
                                std::to_string(piece.error) + ")");
     DeflatedEntry& e = entries[piece.file];
     e.crc = piece.offset == kPreamble ? piece.crc : uint32_t(crc32_combine(e.crc, piece.crc, z_off_t(piece.size)));

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <sstream>
 
 #include "common/test_data.h"
@@ -179,9 +180,14 @@ TEST(Npz, LargeEntriesDeflatedInParallelPiecesAreOneValidStream) {
   for (size_t i = 0; i < big.size(); ++i) big[i] = (i / 1000) % 7 == 0 ? 0.f : std::sin(0.001f * float(i));
   std::vector<uint8_t> labels(9'000'000);  // 9 MB of runs, three pieces
   for (size_t i = 0; i < labels.size(); ++i) labels[i] = uint8_t((i / 4097) % 11);
+  // 5 MB of random bytes, two pieces: incompressible, they are stored, within the piece's bound.
+  std::vector<uint8_t> noise(5'000'000);
+  std::mt19937 rng(7);
+  for (uint8_t& v : noise) v = uint8_t(rng() >> 24);
   NpzWriter w;
   w.add("big", {int64_t(big.size())}, big);
   w.add("labels", {300, 300, 100}, labels);
+  w.add("noise", {int64_t(noise.size())}, noise);
   w.add("small", {2}, std::vector<float>{1.5f, -2.f});
   const int threads = omp_get_max_threads();
   omp_set_num_threads(1);
@@ -209,6 +215,7 @@ TEST(Npz, LargeEntriesDeflatedInParallelPiecesAreOneValidStream) {
     EXPECT_EQ(total, st.size) << st.name;
     zip_fclose(f);
     if (std::string(st.name) == "labels.npy") EXPECT_LT(st.comp_size, st.size / 20) << "runs compress";
+    if (std::string(st.name) == "noise.npy") EXPECT_LT(st.comp_size, st.size + st.size / 100) << "noise is stored";
   }
   zip_discard(z);
 
@@ -216,6 +223,7 @@ TEST(Npz, LargeEntriesDeflatedInParallelPiecesAreOneValidStream) {
   const std::vector<float> back = arrays.at("big").as<float>();
   EXPECT_EQ(back, big);
   EXPECT_EQ(arrays.at("labels").as<uint8_t>(), labels);
+  EXPECT_EQ(arrays.at("noise").as<uint8_t>(), noise);
   EXPECT_EQ(arrays.at("small").as<float>(), (std::vector<float>{1.5f, -2.f}));
 }
 
