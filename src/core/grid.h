@@ -33,6 +33,13 @@ struct Grid {
   Eigen::Vector3d worldToVoxel(const Eigen::Vector3d& p_world) const {
     return (p_world - origin_m) / voxel_size_m;
   }
+  /// The z-slices [z0, z0 + nz) as a grid of their own (the same voxel centres).
+  Grid zSlab(int z0, int nz) const {
+    Grid g = *this;
+    g.origin_m.z() += voxel_size_m * z0;
+    g.dims.z() = nz;
+    return g;
+  }
   Eigen::Vector3d minCorner() const { return origin_m - Eigen::Vector3d::Constant(0.5 * voxel_size_m); }
   Eigen::Vector3d maxCorner() const { return minCorner() + voxel_size_m * dims.cast<double>(); }
 

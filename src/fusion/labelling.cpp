@@ -42,14 +42,6 @@ std::vector<float> uniformDataTerm(const std::vector<const core::SemanticVolume*
 
 namespace {
 
-/// z-slices [z0, z0 + nz) of `grid` as a grid of their own (the same voxel centres).
-core::Grid zSlab(const core::Grid& grid, int z0, int nz) {
-  core::Grid g = grid;
-  g.origin_m.z() += grid.voxel_size_m * z0;
-  g.dims.z() = nz;
-  return g;
-}
-
 /// uniformDataTerm into `out` (numVoxels × K); `observers` (numVoxels) receives how many
 /// sensors observed each voxel.
 void uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid, float* out,
@@ -75,7 +67,7 @@ void uniformDataTerm(const std::vector<const core::BlockVolume*>& sensors, const
 
 void uniformDataTermSlices(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid, int z0,
                            int nz, float* out) {
-  const core::Grid box = zSlab(grid, z0, nz);
+  const core::Grid box = grid.zSlab(z0, nz);
   std::vector<uint8_t> observers(static_cast<size_t>(box.numVoxels()));
   uniformDataTerm(sensors, box, out, observers.data());
 }
@@ -142,9 +134,10 @@ core::LabelVolume uniformArgminLabels(const std::vector<const core::BlockVolume*
   core::LabelVolume out(grid);
   const int64_t slice = int64_t(grid.dims.x()) * grid.dims.y();
   if (slice == 0) return out;
-  // Slabs of about a million voxels, one per thread at a time (each slab's own loops run
-  // serially inside the parallel one).
-  const int slab = static_cast<int>(std::max<int64_t>(1, (int64_t(1) << 20) / slice));
+  // Slabs of about a quarter million voxels (K floats each: 12 MB for a 12-class data term),
+  // one per thread at a time (each slab's own loops run serially inside the parallel one):
+  // small enough that their buffers are a small part of a room's memory.
+  const int slab = static_cast<int>(std::max<int64_t>(1, (int64_t(1) << 18) / slice));
   const int num_slabs = (grid.dims.z() + slab - 1) / slab;
 #pragma omp parallel
   {
@@ -153,7 +146,7 @@ core::LabelVolume uniformArgminLabels(const std::vector<const core::BlockVolume*
 #pragma omp for schedule(dynamic, 1)
     for (int b = 0; b < num_slabs; ++b) {
       const int z0 = b * slab, nz = std::min(slab, grid.dims.z() - z0);
-      const core::Grid box = zSlab(grid, z0, nz);
+      const core::Grid box = grid.zSlab(z0, nz);
       const int64_t n = box.numVoxels();
       term.resize(static_cast<size_t>(n) * K);
       observers.resize(static_cast<size_t>(n));

@@ -285,6 +285,28 @@ void MultiSensorFuser::sensorDataTermSlices(size_t s, int z0, int nz, float* out
   uniformDataTermSlices({&blocks_.at(s)}, grid(), z0, nz, out);
 }
 
+namespace {
+
+void copyTsdfArray(const core::TsdfVolume& v, MultiSensorFuser::TsdfArray array, float* out) {
+  const std::vector<float>& from = array == MultiSensorFuser::TsdfArray::kDistance ? v.tsdf : v.weight;
+  std::copy(from.begin(), from.end(), out);
+}
+
+}  // namespace
+
+void MultiSensorFuser::tsdfSlices(size_t s, TsdfArray array, int z0, int nz, float* out) const {
+  copyTsdfArray(blocks_.at(s).tsdf(grid().zSlab(z0, nz)), array, out);
+}
+
+void MultiSensorFuser::fusedTsdfSlices(TsdfArray array, int z0, int nz, float* out) const {
+  copyTsdfArray(fusedTsdf(grid().zSlab(z0, nz)), array, out);
+}
+
+void MultiSensorFuser::countSlices(size_t s, int z0, int nz, uint32_t* out) const {
+  const std::vector<uint32_t> count = blocks_.at(s).count(grid().zSlab(z0, nz));
+  std::copy(count.begin(), count.end(), out);
+}
+
 std::vector<uint8_t> MultiSensorFuser::observed() const {
   const core::Grid& g = grid();
   std::vector<uint8_t> mask(static_cast<size_t>(g.numVoxels()), 0);
@@ -298,12 +320,16 @@ core::TsdfVolume MultiSensorFuser::fusedTsdf() const {
   return weightedTsdf(volumes);
 }
 
-std::pair<core::TsdfVolume, std::vector<float>> MultiSensorFuser::fusedBox(const core::Grid& box) const {
+core::TsdfVolume MultiSensorFuser::fusedTsdf(const core::Grid& box) const {
   std::vector<core::TsdfVolume> tsdfs;
   for (const auto& b : blocks_) tsdfs.push_back(b.tsdf(box));
   std::vector<const core::TsdfVolume*> t;
   for (const auto& v : tsdfs) t.push_back(&v);
-  return {weightedTsdf(t), uniformDataTerm(blockPtrs(), box)};
+  return weightedTsdf(t);
+}
+
+std::pair<core::TsdfVolume, std::vector<float>> MultiSensorFuser::fusedBox(const core::Grid& box) const {
+  return {fusedTsdf(box), uniformDataTerm(blockPtrs(), box)};
 }
 
 std::vector<Eigen::Vector3i> MultiSensorFuser::surfaceChunks(int chunk_blocks) const {

@@ -97,11 +97,20 @@ class MultiSensorFuser {
   /// them. Thread-safe.
   void standardDataTermSlices(int z0, int nz, float* out) const;
   void sensorDataTermSlices(size_t s, int z0, int nz, float* out) const;
+  /// Which of a TSDF volume's two arrays.
+  enum class TsdfArray { kDistance, kWeight };
+  /// The same slices (nz·ny·nx values) of sensor `s`'s TSDF or weight, of the fused ones
+  /// (fusedTsdf) and of sensor `s`'s observation counts, cut from the blocks without the dense
+  /// copies that tsdf(s) and blocks(s).count(grid()) keep. Thread-safe.
+  void tsdfSlices(size_t s, TsdfArray array, int z0, int nz, float* out) const;
+  void fusedTsdfSlices(TsdfArray array, int z0, int nz, float* out) const;
+  void countSlices(size_t s, int z0, int nz, uint32_t* out) const;
   /// Voxels observed by any sensor.
   std::vector<uint8_t> observed() const;
   /// Weight-averaged TSDF over all sensors.
   core::TsdfVolume fusedTsdf() const;
-  /// fusedTsdf() and standardDataTerm() of any lattice box, cut from the blocks (uncached).
+  /// fusedTsdf() of any lattice box, and with standardDataTerm(), cut from the blocks (uncached).
+  core::TsdfVolume fusedTsdf(const core::Grid& box) const;
   std::pair<core::TsdfVolume, std::vector<float>> fusedBox(const core::Grid& box) const;
   /// Lower corners (lattice voxels) of the boxes of `chunk_blocks`³ blocks that hold a surface
   /// tier in some sensor, ordered z, y, x: where the fused TSDF has a zero level to mesh.

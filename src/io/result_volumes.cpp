@@ -41,6 +41,8 @@ void ResultVolumesWriter::addGenerated(const std::string& name, std::shared_ptr<
   npz_.addGenerated(name, volumeShape(grid_, channels), std::move(fill));
 }
 
+template void ResultVolumesWriter::addGenerated(const std::string&, std::shared_ptr<const NpzWriter::SliceFill<uint32_t>>,
+                                                int);
 template void ResultVolumesWriter::addGenerated(const std::string&, std::shared_ptr<const NpzWriter::SliceFill<float>>,
                                                 int);
 template void ResultVolumesWriter::add(const std::string&, std::vector<float>, int);

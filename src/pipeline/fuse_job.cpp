@@ -12,22 +12,35 @@
 #include <omp.h>
 
 #include <cstdlib>
-#include <optional>
 
 namespace semfuse::pipeline {
 
 namespace {
 
-void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser,
-                  const core::TsdfVolume& fused_tsdf, const core::LabelVolume& labels) {
-  // Every volume is alive until the write, so the writer refers to them instead of copying;
-  // the data terms (K floats per voxel, the largest arrays) are cut from the blocks a few
-  // slices at a time while the archive is written, and never held whole.
+void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser, const core::LabelVolume& labels) {
+  // The labels are alive until the write, so the writer refers to them; every other volume is
+  // cut from the blocks a few slices at a time while the archive is written, and never held
+  // whole (for a room, hundreds of MB of fresh pages otherwise).
   using Fill = io::NpzWriter::SliceFill<float>;
+  using Array = fusion::MultiSensorFuser::TsdfArray;
   io::ResultVolumesWriter w(fuser.grid());
   const int K = fuser.numLabels();
-  w.addView("tsdf", fused_tsdf.tsdf);
-  w.addView("weight", fused_tsdf.weight);
+  const auto tsdf_of = [&fuser](size_t s, Array array) {
+    return std::make_shared<const Fill>(
+        [&fuser, s, array](int64_t z0, int64_t nz, float* out) { fuser.tsdfSlices(s, array, int(z0), int(nz), out); });
+  };
+  // With one sensor the fused TSDF is that sensor's, bit for bit (the weighted mean of one
+  // volume, t·w / w, is exact in double): the same generators, which the writer runs and
+  // deflates once.
+  const bool one = fuser.numSensors() == 1;
+  const auto fused_of = [&](Array array) {
+    return one ? tsdf_of(0, array) : std::make_shared<const Fill>([&fuser, array](int64_t z0, int64_t nz, float* out) {
+      fuser.fusedTsdfSlices(array, int(z0), int(nz), out);
+    });
+  };
+  const auto fused_tsdf = fused_of(Array::kDistance), fused_weight = fused_of(Array::kWeight);
+  w.addGenerated("tsdf", fused_tsdf);
+  w.addGenerated("weight", fused_weight);
   w.addView("labels", labels.labels);
   const auto standard = std::make_shared<const Fill>(
       [&fuser](int64_t z0, int64_t nz, float* out) { fuser.standardDataTermSlices(int(z0), int(nz), out); });
@@ -42,9 +55,12 @@ void writeVolumes(const std::string& path, const fusion::MultiSensorFuser& fuser
       w.addGenerated(prefix + "data_term", std::make_shared<const Fill>([&fuser, s](int64_t z0, int64_t nz, float* out) {
                        fuser.sensorDataTermSlices(s, int(z0), int(nz), out);
                      }), K);
-    w.add(prefix + "count", fuser.blocks(s).count(fuser.grid()));
-    w.addView(prefix + "tsdf", fuser.tsdf(s).tsdf);
-    w.addView(prefix + "weight", fuser.tsdf(s).weight);
+    w.addGenerated(prefix + "count", std::make_shared<const io::NpzWriter::SliceFill<uint32_t>>(
+                                         [&fuser, s](int64_t z0, int64_t nz, uint32_t* out) {
+                                           fuser.countSlices(s, int(z0), int(nz), out);
+                                         }));
+    w.addGenerated(prefix + "tsdf", one ? fused_tsdf : tsdf_of(s, Array::kDistance));
+    w.addGenerated(prefix + "weight", one ? fused_weight : tsdf_of(s, Array::kWeight));
     if (fuser.featuresEnabled()) w.add(prefix + "features", fuser.features(s).features(), core::kNumFeatures);
   }
   w.write(path);
@@ -94,19 +110,13 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   if (dense) {
     const core::Stopwatch combine;
     const core::LabelVolume labels = fuser.inputLabels();
-    // With one sensor the fused TSDF is that sensor's, bit for bit (the weighted mean of one
-    // volume, t·w / w, is exact in double): referred to rather than computed again, and the
-    // archive deflates the shared bytes once.
-    std::optional<core::TsdfVolume> fused;
-    if (fuser.numSensors() > 1) fused = fuser.fusedTsdf();
-    const core::TsdfVolume& fused_tsdf = fused ? *fused : fuser.tsdf(0);
     combine_s = combine.seconds();
     const core::Stopwatch class_meshing;
     for (auto& m : writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels))
       meshes.push_back(m);
     mesh_s += class_meshing.seconds();
     const core::Stopwatch writing;
-    writeVolumes(dir + "/volumes.npz", fuser, fused_tsdf, labels);
+    writeVolumes(dir + "/volumes.npz", fuser, labels);
     write_s = writing.seconds();
     label_counts = io::labelCountsJson(labels.labels, dataset.labels);
   } else {

@@ -262,6 +262,51 @@ TEST(BlockFusion, StandardDataTermFromBlocksIsTheDenseOneBitForBit) {
   EXPECT_GT(by_none, 1000);
 }
 
+// The volume `cut(z0, nz, out)` writes slab by slab, for slabs of 1, 2, 3, … slices: every z0
+// and thickness the archive writer's pieces can ask for.
+template <typename T, typename Cut>
+std::vector<T> bySlabs(const core::Grid& grid, int channels, Cut&& cut) {
+  const int64_t slice = int64_t(grid.dims.x()) * grid.dims.y() * channels;
+  std::vector<T> out(static_cast<size_t>(grid.numVoxels() * channels), T(77));
+  for (int z0 = 0, nz = 1; z0 < grid.dims.z(); z0 += nz, ++nz) {
+    nz = std::min(nz, grid.dims.z() - z0);
+    cut(z0, nz, out.data() + z0 * slice);
+  }
+  return out;
+}
+
+// What `fuse` writes slab by slab (volumes.npz) is the dense volumes' bytes: each sensor's TSDF,
+// weight and counts, the fused TSDF and the standard data term.
+TEST(BlockFusion, SlicesCutFromTheBlocksAreTheDenseVolumes) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::VoxelLattice lattice{{0.013, -0.007, 0.002}, 0.02};
+  const auto frames = boxViews(K, 6);
+  MultiSensorFuser fuser(lattice, kLabels, {"a", "b"});
+  for (size_t f = 0; f < frames.size(); ++f) fuser.integrate(f < 4 ? 0 : 1, frames[f], K);
+  const core::Grid& grid = fuser.grid();
+  using Array = MultiSensorFuser::TsdfArray;
+  const core::TsdfVolume fused = fuser.fusedTsdf();
+  for (const Array array : {Array::kDistance, Array::kWeight}) {
+    const auto pick = [array](const core::TsdfVolume& v) { return array == Array::kDistance ? v.tsdf : v.weight; };
+    for (size_t s = 0; s < 2; ++s)
+      EXPECT_EQ(bySlabs<float>(grid, 1, [&](int z0, int nz, float* out) { fuser.tsdfSlices(s, array, z0, nz, out); }),
+                pick(fuser.tsdf(s)))
+          << "sensor " << s;
+    EXPECT_EQ(bySlabs<float>(grid, 1, [&](int z0, int nz, float* out) { fuser.fusedTsdfSlices(array, z0, nz, out); }),
+              pick(fused));
+  }
+  for (size_t s = 0; s < 2; ++s)
+    EXPECT_EQ(bySlabs<uint32_t>(grid, 1, [&](int z0, int nz, uint32_t* out) { fuser.countSlices(s, z0, nz, out); }),
+              fuser.blocks(s).count(grid))
+        << "sensor " << s;
+  EXPECT_EQ(bySlabs<float>(grid, kLabels, [&](int z0, int nz, float* out) { fuser.standardDataTermSlices(z0, nz, out); }),
+            fuser.standardDataTerm());
+  // Both sensors saw much of the box, so the fused TSDF is a mean there, not a copy.
+  int64_t both = 0;
+  for (int64_t v = 0; v < grid.numVoxels(); ++v) both += fuser.tsdf(0).weight[v] > 0 && fuser.tsdf(1).weight[v] > 0;
+  EXPECT_GT(both, 100);
+}
+
 // A wall seen at 1 m, then twice at 1.3 m (moved, or a misaligned earlier view): carving free
 // space removes the stale surface from the TSDF; the semantic data term does not change.
 TEST(BlockFusion, CarvingFreeSpaceRemovesAStaleSurfaceFromTheTsdfOnly) {
