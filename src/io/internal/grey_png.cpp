@@ -131,18 +131,21 @@ cv::Mat decodeGreyPng(const uint8_t* data, size_t size) {
 
   const size_t bpp = size_t(bit_depth / 8);
   const size_t stride = size_t(width) * bpp;
-  std::vector<uint8_t> raw(size_t(height) * (stride + 1));
+  // Not value-initialised: inflation writes every byte (checked); clearing it first wrote a
+  // 640×480 16-bit frame's 0.6 MB once more for nothing.
+  const size_t raw_size = size_t(height) * (stride + 1);
+  const std::unique_ptr<uint8_t[]> raw(new uint8_t[raw_size]);
   size_t produced = 0;
-  if (libdeflate_zlib_decompress(threadDecompressor(), compressed.data(), compressed.size(), raw.data(), raw.size(),
+  if (libdeflate_zlib_decompress(threadDecompressor(), compressed.data(), compressed.size(), raw.get(), raw_size,
                                  &produced) != LIBDEFLATE_SUCCESS ||
-      produced != raw.size())
+      produced != raw_size)
     return {};
 
   cv::Mat out(int(height), int(width), bit_depth == 8 ? CV_8UC1 : CV_16UC1);
   const std::vector<uint8_t> zeros(stride, 0);
   const uint8_t* prev = zeros.data();
   for (uint32_t y = 0; y < height; ++y) {
-    uint8_t* row = raw.data() + size_t(y) * (stride + 1);
+    uint8_t* row = raw.get() + size_t(y) * (stride + 1);
     if (!unfilterRow(row[0], row + 1, prev, stride, bpp)) return {};
     prev = row + 1;
     if (bit_depth == 8) {
