@@ -1,8 +1,10 @@
 // Whole-dataset fusion: the one rule that picks a scene's grid, automatic bounds, errors on
 // bad sensor selections, and the per-sensor volumes handed to the networks.
 #include "fusion/dataset_fusion.h"
+#include "fusion/multi_sensor_fuser.h"
 
 #include "common/wall_dataset.h"
+#include "core/error.h"
 
 #include <gtest/gtest.h>
 
@@ -231,6 +233,44 @@ TEST(FuseDataset, AsksForTheImagesOnlyWhenExtractingFeaturesAndNeverForOutlierMa
   ds.sensors[0].load(0);
   EXPECT_EQ(asked->images.load(), 5);
   EXPECT_EQ(asked->outlier_masks.load(), 1);
+}
+
+// A frame that cannot be loaded stops the stream with its own error, in its turn: the batches
+// before it are integrated, nothing after it, and the decoding threads ahead of it are stopped
+// (the call returns).
+TEST(FuseDataset, AFrameThatFailsToLoadStopsTheStreamInItsTurnWithItsError) {
+  const core::Dataset wall = test::wallDataset(13);
+  const core::SensorStream& plain = wall.sensors[0];
+  std::vector<double> stamps;
+  std::vector<core::RigidTransform> poses;
+  for (size_t i = 0; i < plain.size(); ++i) stamps.push_back(plain.timestamp(i)), poses.push_back(plain.pose(i));
+  auto loaded = std::make_shared<std::atomic<int>>(0);
+  const core::SensorStream failing(plain.info(), stamps, poses,
+                                   core::SensorStream::Loader([plain, loaded](size_t i, const core::FrameParts& parts) {
+                                     ++*loaded;
+                                     if (i == 9) throw core::IoError("frame_000009.png", "truncated PNG");
+                                     return plain.load(i, parts);
+                                   }));
+  const core::VoxelLattice lattice{Eigen::Vector3d(-1.5, -1, 0), 0.1};
+  MultiSensorFuser fuser(lattice, 2, {"cam"});
+  try {
+    fuser.integrateStream(0, failing, nullptr);
+    FAIL() << "the stream should have failed";
+  } catch (const core::IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame_000009.png"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("truncated PNG"), std::string::npos) << e.what();
+  }
+  // Batches of kFrameBatch = 4: frames 0–7 integrated; 8 was loaded but its batch never ran.
+  EXPECT_EQ(fuser.framesIntegrated(0), 8);
+  EXPECT_LE(*loaded, 13);
+  // A stream that loads gives every frame, as integrating them one by one does.
+  MultiSensorFuser again(lattice, 2, {"cam"}), by_one(lattice, 2, {"cam"});
+  again.integrateStream(0, plain, nullptr);
+  for (size_t i = 0; i < plain.size(); ++i) by_one.integrate(0, plain.load(i), plain.info().intrinsics);
+  EXPECT_EQ(again.framesIntegrated(0), 13);
+  const core::Grid box = lattice.box(Eigen::Vector3i(0, 0, 0), Eigen::Vector3i(30, 20, 25));
+  EXPECT_EQ(again.blocks(0).tsdf(box).tsdf, by_one.blocks(0).tsdf(box).tsdf);
+  EXPECT_EQ(again.blocks(0).count(box), by_one.blocks(0).count(box));
 }
 
 }  // namespace
