@@ -7,13 +7,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <condition_variable>
-#include <exception>
+#include <deque>
+#include <future>
 #include <limits>
-#include <map>
-#include <mutex>
 #include <stdexcept>
-#include <thread>
 #include <tuple>
 #include <unordered_set>
 
@@ -112,72 +109,38 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   const size_t used = first < end ? (end - first + frame_step - 1) / frame_step : 0;
   // Frames are integrated kFrameBatch at a time (block by block, SemanticTsdfIntegrator), and
   // the next ones decoded meanwhile, one per core, and only what fusion reads: loading (PNG
-  // decoding) costs more than integrating. At most `ahead` frames are held, so memory stays
-  // bounded for any sequence length. The decoding threads live for the whole stream: a thread
-  // per frame cost its start, its stack's pages faulted in again and the PNG decoder's
-  // per-thread state, a thousand times for a thousand frames.
-  const size_t decoders = std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
-  const size_t ahead = kFrameBatch + decoders;
+  // decoding) costs more than integrating. At most that many frames are held, so memory stays
+  // bounded for any sequence length. A thread per frame, not a pool of persistent decoders:
+  // with one per core or one per frame held, the pool made the integration 10 % slower on the
+  // 1000-frame sequence (docs/benchmarks.md).
+  const size_t ahead = kFrameBatch + std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
   // The culling's depth tiles are built beside the decoding too: on the integration's serial
   // path they left a core idle.
   const core::FrameParts parts = core::FrameParts::forFusion(features_);
   struct Loaded {
     core::Frame frame;
     std::shared_ptr<const internal::DepthTiles> tiles;
-    std::exception_ptr error;  ///< what loading it threw, rethrown when its turn comes
   };
-  struct Decoding {
-    std::mutex mutex;
-    std::condition_variable changed;
-    size_t claimed = 0, taken = 0;  ///< frames (of `used`) handed to a decoder; to the integration
-    bool stop = false;
-    std::map<size_t, Loaded> done;
-    std::vector<std::thread> threads;
-    ~Decoding() {  // also when the integration throws
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        stop = true;
-      }
-      changed.notify_all();
-      for (std::thread& t : threads) t.join();
+  std::deque<std::future<Loaded>> next;
+  size_t launched = 0;
+  const auto launch = [&] {
+    while (launched < used && next.size() < ahead) {
+      next.push_back(std::async(std::launch::async, [this, &stream, parts, i = first + launched * frame_step] {
+        Loaded l{stream.load(i, parts), nullptr};
+        l.tiles = integrator_.depthTiles(l.frame);
+        return l;
+      }));
+      ++launched;
     }
-  } decoding;
-  for (size_t d = 0; d < std::min(decoders, used); ++d)
-    decoding.threads.emplace_back([&] {
-      std::unique_lock<std::mutex> lock(decoding.mutex);
-      for (;;) {
-        decoding.changed.wait(lock, [&] {
-          return decoding.stop || decoding.claimed >= used || decoding.claimed < decoding.taken + ahead;
-        });
-        if (decoding.stop || decoding.claimed >= used) return;
-        const size_t n = decoding.claimed++;
-        lock.unlock();
-        Loaded l;
-        try {
-          l.frame = stream.load(first + n * frame_step, parts);
-          l.tiles = integrator_.depthTiles(l.frame);
-        } catch (...) {
-          l.error = std::current_exception();
-        }
-        lock.lock();
-        decoding.done.emplace(n, std::move(l));
-        decoding.changed.notify_all();
-      }
-    });
-  const auto take = [&](size_t n) {
-    std::unique_lock<std::mutex> lock(decoding.mutex);
-    decoding.changed.wait(lock, [&] { return decoding.done.count(n) > 0; });
-    Loaded l = std::move(decoding.done.at(n));
-    decoding.done.erase(n);
-    decoding.taken = n + 1;
-    lock.unlock();
-    decoding.changed.notify_all();
-    if (l.error) std::rethrow_exception(l.error);
-    return l;
   };
+  launch();
   for (size_t n = 0; n < used;) {
     std::vector<Loaded> batch;
-    while (batch.size() < kFrameBatch && n + batch.size() < used) batch.push_back(take(n + batch.size()));
+    while (batch.size() < kFrameBatch && n + batch.size() < used) {
+      batch.push_back(next.front().get());
+      next.pop_front();
+      launch();
+    }
     std::vector<const core::Frame*> frames;
     std::vector<std::shared_ptr<const internal::DepthTiles>> tiles;
     for (const Loaded& l : batch) {
