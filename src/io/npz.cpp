@@ -41,7 +41,8 @@ constexpr size_t kAlignment = 64;  // numpy's ARRAY_ALIGN
 // smaller (docs/benchmarks.md); level 0 is no faster and larger, 3 several times slower.
 constexpr uint32_t kDeflateLevel = 1;
 // Entries are deflated in independent pieces of this many input bytes, in parallel: a fixed
-// size, so that the archive's bytes do not depend on the thread count.
+// size, so that the archive's bytes do not depend on the thread count. (ISA-L picks its code
+// for the CPU, so another kind of machine may encode the same arrays into other bytes.)
 constexpr size_t kDeflatePiece = size_t(4) << 20;
 
 template <typename T>
