@@ -148,9 +148,23 @@ FeatureVolume BlockVolume::features(const Grid& grid) const {
 }
 
 std::vector<uint32_t> BlockVolume::count(const Grid& grid) const {
-  std::vector<uint32_t> out(static_cast<size_t>(grid.numVoxels()), 0u);
-  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) { out[idx] = b.count[local]; });
+  std::vector<uint32_t> out(static_cast<size_t>(grid.numVoxels()));
+  count(grid, out.data());
   return out;
+}
+
+void BlockVolume::count(const Grid& grid, uint32_t* out) const {
+  std::fill(out, out + grid.numVoxels(), 0u);
+  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) { out[idx] = b.count[local]; });
+}
+
+void BlockVolume::tsdfArray(const Grid& grid, bool weight, float* out) const {
+  // Unobserved voxels as in TsdfVolume: at the truncation, weight 0.
+  std::fill(out, out + grid.numVoxels(), weight ? 0.f : truncation_m_);
+  const int offset = weight ? VoxelBlock::kWeight : VoxelBlock::kTsdf;
+  forEachStoredVoxel(grid, [&](const VoxelBlock& b, int local, int64_t idx) {
+    if (b.surface) out[idx] = b.surface[offset + local];
+  });
 }
 
 void BlockVolume::addMeanDataTerm(const Grid& grid, float* sum, uint8_t* observers) const {

@@ -86,6 +86,10 @@ class BlockVolume {
   FeatureVolume features(const Grid& grid) const;
   /// The observation counts alone (what semantic(grid).count holds).
   std::vector<uint32_t> count(const Grid& grid) const;
+  /// The same into `out` (numVoxels), and one array of tsdf(grid) — `weight` false: the
+  /// distances, true: the weights —, for callers that write a box's arrays one at a time.
+  void count(const Grid& grid, uint32_t* out) const;
+  void tsdfArray(const Grid& grid, bool weight, float* out) const;
   /// Adds the mean data term f_s / n_s (K values) of every voxel of `grid` this sensor
   /// observed to `sum` (numVoxels × K) and 1 to its entry of `observers` (numVoxels; may be
   /// null): the per-sensor step of the standard fusion, read from the blocks without the dense

@@ -289,26 +289,19 @@ void MultiSensorFuser::sensorDataTermSlices(size_t s, int z0, int nz, float* out
   uniformDataTermSlices({&blocks_.at(s)}, grid(), z0, nz, out);
 }
 
-namespace {
-
-void copyTsdfArray(const core::TsdfVolume& v, MultiSensorFuser::TsdfArray array, float* out) {
-  const std::vector<float>& from = array == MultiSensorFuser::TsdfArray::kDistance ? v.tsdf : v.weight;
-  std::copy(from.begin(), from.end(), out);
-}
-
-}  // namespace
-
 void MultiSensorFuser::tsdfSlices(size_t s, TsdfArray array, int z0, int nz, float* out) const {
-  copyTsdfArray(blocks_.at(s).tsdf(grid().zSlab(z0, nz)), array, out);
+  blocks_.at(s).tsdfArray(grid().zSlab(z0, nz), array == TsdfArray::kWeight, out);
 }
 
 void MultiSensorFuser::fusedTsdfSlices(TsdfArray array, int z0, int nz, float* out) const {
-  copyTsdfArray(fusedTsdf(grid().zSlab(z0, nz)), array, out);
+  // The weighted mean needs both arrays of every sensor.
+  const core::TsdfVolume fused = fusedTsdf(grid().zSlab(z0, nz));
+  const std::vector<float>& from = array == TsdfArray::kDistance ? fused.tsdf : fused.weight;
+  std::copy(from.begin(), from.end(), out);
 }
 
 void MultiSensorFuser::countSlices(size_t s, int z0, int nz, uint32_t* out) const {
-  const std::vector<uint32_t> count = blocks_.at(s).count(grid().zSlab(z0, nz));
-  std::copy(count.begin(), count.end(), out);
+  blocks_.at(s).count(grid().zSlab(z0, nz), out);
 }
 
 std::vector<uint8_t> MultiSensorFuser::observed() const {
