@@ -27,6 +27,12 @@ endfunction()
 
 semfuse_module_tests(core semfuse_core)
 semfuse_module_tests(io semfuse_io ${OpenCV_LIBS} ZLIB::ZLIB PkgConfig::LIBZIP)
+# Writes an archive of small arrays; the io tests run it in many processes (tests/io/npz_test.cpp).
+add_executable(npz_probe io/npz_probe_main.cpp)
+target_include_directories(npz_probe PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(npz_probe PRIVATE semfuse_io)
+add_dependencies(io_tests npz_probe)
+target_compile_definitions(io_tests PRIVATE SEMFUSE_NPZ_PROBE_PATH="$<TARGET_FILE:npz_probe>")
 semfuse_module_tests(fusion semfuse_fusion semfuse_io)
 semfuse_module_tests(mesh semfuse_mesh semfuse_io)
 semfuse_module_tests(viz semfuse_viz)

@@ -44,6 +44,14 @@ constexpr uint32_t kDeflateLevel = 1;
 // size, so that the archive's bytes do not depend on the thread count. (ISA-L picks its code
 // for the CPU, so another kind of machine may encode the same arrays into other bytes.)
 constexpr size_t kDeflatePiece = size_t(4) << 20;
+// The first bytes of every piece are deflated by zlib, the rest by ISA-L with those bytes as its
+// history. Debian's ISA-L 2.30 level 1 (its AVX2 body), starting a stream without history,
+// hashes the third input position from the address of its isal_zstream instead of from the
+// input (`shr rcx, 16; crc32` with rcx still the stream pointer): the match candidates near the
+// start, and so the bytes, changed from one process to the next (address randomisation) for
+// about one small array in 30 and, rarely, for pieces of 100 KiB. With history it never takes
+// that path.
+constexpr size_t kZlibHead = 64;
 
 template <typename T>
 struct DtypeOf;
@@ -453,9 +461,7 @@ struct DeflatedEntry {
   std::vector<uint8_t> data;
 };
 
-/// Deflates every entry, its pieces in parallel. Each piece is compressed on its own and ends on
-/// a byte boundary (a sync flush: an empty stored block) except the entry's last, which ends the
-/// stream, so that the concatenated pieces are one valid deflate stream; the CRCs combine.
+/// One array to archive: its .npy preamble and its bytes, held or generated slice by slice.
 struct NpyEntry {
   std::string name;
   std::string preamble;  ///< npyPreamble: deflated as the entry's first piece
@@ -466,14 +472,70 @@ struct NpyEntry {
   size_t slice_bytes = 0;
 };
 
+/// Raw-deflates `in` with zlib, ending with `flush`; returns the bytes written to `out`, or 0
+/// with `failure` set.
+size_t deflateWithZlib(const uint8_t* in, size_t size, int flush, uint8_t* out, size_t bound, std::string& failure) {
+  z_stream z{};
+  int rc = deflateInit2(&z, int(kDeflateLevel), Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
+  if (rc == Z_OK) {
+    z.next_in = const_cast<Bytef*>(in);
+    z.avail_in = uInt(size);
+    z.next_out = out;
+    z.avail_out = uInt(bound);
+    rc = deflate(&z, flush);
+    // Output left pending for want of room shows as a full buffer.
+    if (rc == (flush == Z_FINISH ? Z_STREAM_END : Z_OK) && z.avail_in == 0 && z.avail_out != 0)
+      rc = Z_OK;
+    else if (rc == Z_OK || rc == Z_STREAM_END)
+      rc = Z_BUF_ERROR;
+    deflateEnd(&z);
+  }
+  if (rc == Z_OK) return bound - z.avail_out;
+  failure = "zlib cannot deflate it (error " + std::to_string(rc) + ")";
+  return 0;
+}
+
+/// Deflates one piece of an entry on its own into `out` (at most `bound` bytes) and returns
+/// the bytes written, or 0 with `failure` set. Each piece but the entry's last ends with a full
+/// flush (byte-aligned, no history carried over), so that the next piece's blocks follow it
+/// directly; the last ends the stream.
+size_t deflatePiece(const uint8_t* in, size_t size, bool last, std::vector<uint8_t>& level_buf, uint8_t* out,
+                    size_t bound, std::string& failure) {
+  const int head_flush = size <= kZlibHead && last ? Z_FINISH : Z_FULL_FLUSH;
+  const size_t head = deflateWithZlib(in, std::min(size, kZlibHead), head_flush, out, bound, failure);
+  if (head == 0 || size <= kZlibHead) return head;
+  isal_zstream z{};
+  isal_deflate_init(&z);
+  z.level = kDeflateLevel;
+  z.level_buf = level_buf.data();
+  z.level_buf_size = uint32_t(level_buf.size());
+  z.gzip_flag = IGZIP_DEFLATE;
+  int rc = isal_deflate_set_dict(&z, const_cast<uint8_t*>(in), uint32_t(kZlibHead));
+  z.flush = last ? NO_FLUSH : FULL_FLUSH;
+  z.end_of_stream = last;
+  z.next_in = const_cast<uint8_t*>(in + kZlibHead);
+  z.avail_in = uint32_t(size - kZlibHead);
+  z.next_out = out + head;
+  z.avail_out = uint32_t(bound - head);
+  // The bound holds the whole output, so one call ends the piece; a call that leaves input or
+  // an unfinished block behind has run out of room.
+  const uint32_t done = last ? ZSTATE_END : ZSTATE_NEW_HDR;
+  if (rc == COMP_OK) rc = isal_deflate(&z);
+  if (rc == COMP_OK && (z.avail_in != 0 || z.internal_state.state != done)) rc = STATELESS_OVERFLOW;
+  if (rc == COMP_OK) return head + z.total_out;
+  failure = "ISA-L cannot deflate it (error " + std::to_string(rc) + ")";
+  return 0;
+}
+
+/// Deflates every entry, its pieces in parallel; the concatenated pieces are one valid deflate
+/// stream, and their CRCs combine.
 std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
   struct Piece {
     size_t file, offset, size;
     bool last;
     std::vector<uint8_t> out;
     uint32_t crc = 0;
-    int error = COMP_OK;
-    std::string failure;  ///< what a generator threw
+    std::string failure;  ///< what a generator threw, or why deflating failed
   };
   // An entry that views the same bytes as an earlier one (the fused data term of a single
   // sensor is that sensor's own) is deflated once and stored twice.
@@ -493,13 +555,13 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
   for (size_t f = 0; f < files.size(); ++f) {
     if (source[f] != f) continue;
     const size_t n = files[f].size;
-    pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}, 0, COMP_OK, {}});
+    pieces.push_back({f, kPreamble, files[f].preamble.size(), n == 0, {}, 0, {}});
     // A generated entry's pieces are whole slices.
     const size_t step = files[f].generate && files[f].slice_bytes > 0
                             ? std::max<size_t>(1, kDeflatePiece / files[f].slice_bytes) * files[f].slice_bytes
                             : kDeflatePiece;
     for (size_t off = 0; off < n; off += step)
-      pieces.push_back({f, off, std::min(step, n - off), off + step >= n, {}, 0, COMP_OK, {}});
+      pieces.push_back({f, off, std::min(step, n - off), off + step >= n, {}, 0, {}});
   }
 #pragma omp parallel
   {
@@ -523,26 +585,12 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
         in = generated.data();
       }
       piece.crc = crc32_gzip_refl(0, in, piece.size);
-      // Every piece but the entry's last ends with a full flush: byte-aligned, no history carried
-      // over, so the next piece's blocks follow it directly. Incompressible input becomes stored
-      // blocks (5 bytes per 64 KiB); the bound leaves room for them and the headers.
+      // Incompressible input becomes stored blocks (5 bytes per 64 KiB); the bound leaves room
+      // for them and the headers.
       const size_t bound = piece.size + piece.size / 16 + 4096;
       if (scratch.size() < bound) scratch.resize(bound);
-      isal_zstream z;
-      isal_deflate_stateless_init(&z);
-      z.level = kDeflateLevel;
-      z.level_buf = level_buf.data();
-      z.level_buf_size = uint32_t(level_buf.size());
-      z.gzip_flag = IGZIP_DEFLATE;
-      z.flush = piece.last ? NO_FLUSH : FULL_FLUSH;
-      z.end_of_stream = piece.last;
-      z.next_in = const_cast<uint8_t*>(in);
-      z.avail_in = uint32_t(piece.size);
-      z.next_out = scratch.data();
-      z.avail_out = uint32_t(bound);
-      piece.error = isal_deflate_stateless(&z);
-      if (piece.error == COMP_OK && z.avail_in != 0) piece.error = STATELESS_OVERFLOW;
-      piece.out.assign(scratch.begin(), scratch.begin() + z.total_out);
+      const size_t written = deflatePiece(in, piece.size, piece.last, level_buf, scratch.data(), bound, piece.failure);
+      piece.out.assign(scratch.begin(), scratch.begin() + written);
     }
   }
   std::vector<DeflatedEntry> entries(files.size());
@@ -553,9 +601,6 @@ std::vector<DeflatedEntry> deflateEntries(const std::vector<NpyEntry>& files) {
   for (Piece& piece : pieces) {
     if (!piece.failure.empty())
       throw std::runtime_error("cannot produce " + files[piece.file].name + ": " + piece.failure);
-    if (piece.error != COMP_OK)
-      throw std::runtime_error("cannot deflate " + files[piece.file].name + " (ISA-L error " +
-                               std::to_string(piece.error) + ")");
     DeflatedEntry& e = entries[piece.file];
     e.crc = piece.offset == kPreamble ? piece.crc : uint32_t(crc32_combine(e.crc, piece.crc, z_off_t(piece.size)));
     e.data.insert(e.data.end(), piece.out.begin(), piece.out.end());

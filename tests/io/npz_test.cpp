@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -316,6 +317,29 @@ TEST(Npz, OutputIsReproducible) {
   w.write((tmp / "a.npz").string());
   w.write((tmp / "b.npz").string());
   EXPECT_EQ(slurp((tmp / "a.npz").string()), slurp((tmp / "b.npz").string()));
+}
+
+TEST(Npz, SmallArraysAreTheSameBytesInEveryProcess) {
+  // ISA-L 2.30's level 1, starting without history, hashes from the address of its stream
+  // (different in every process) where it should hash input bytes: a three-double origin came
+  // out as other bytes in about one process in 30. Each piece's first bytes now go to zlib and
+  // become ISA-L's history. The probe writes 48 small arrays and a larger one; with ISA-L
+  // starting every piece without history, the processes disagreed within the first 25 in each
+  // of 9 tries.
+  test::TempDir tmp;
+  std::string first;
+  for (int run = 0; run < 40; ++run) {
+    const fs::path out = tmp / ("run" + std::to_string(run) + ".npz");
+    const std::string cmd = std::string("'") + SEMFUSE_NPZ_PROBE_PATH + "' '" + out.string() + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const std::string bytes = slurp(out.string());
+    if (run == 0) {
+      first = bytes;
+      ASSERT_EQ(readNpz(out.string()).size(), 49u);
+    } else {
+      ASSERT_EQ(bytes, first) << "process " << run << " wrote other bytes";
+    }
+  }
 }
 
 TEST(Npz, EmptyArchiveRoundTrips) {
