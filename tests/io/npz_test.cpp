@@ -140,6 +140,33 @@ TEST(Npz, RoundTripsEveryDtypeAndShape) {
   EXPECT_THROW(arrays.at("f4").as<double>(), std::invalid_argument);
 }
 
+TEST(Npz, EveryLengthAroundAPiecesZlibHeadRoundTrips) {
+  // A piece's first 64 bytes are zlib's and the rest ISA-L's: lengths on both sides of that
+  // head, alone and as the last piece of a 4 MiB entry, read back through libzip (which checks
+  // the CRCs) and readNpz.
+  test::TempDir tmp;
+  const std::string path = (tmp / "lengths.npz").string();
+  std::mt19937 rng(3);
+  std::map<std::string, std::vector<uint8_t>> arrays;
+  for (size_t n = 0; n <= 160; ++n) {
+    std::vector<uint8_t> v(n);
+    for (size_t i = 0; i < n; ++i) v[i] = uint8_t(i % 7 == 0 ? rng() % 5 : v[i / 2]);
+    arrays["n" + std::to_string(n)] = v;
+  }
+  for (size_t tail : {0, 1, 63, 64, 65, 200}) {
+    std::vector<uint8_t> v((size_t(4) << 20) + tail);
+    for (size_t i = 0; i < v.size(); ++i) v[i] = uint8_t((i / 300) % 9 == 0 ? rng() % 3 : 0);
+    arrays["big" + std::to_string(tail)] = v;
+  }
+  NpzWriter w;
+  for (const auto& [name, v] : arrays) w.add(name, {int64_t(v.size())}, v);
+  w.write(path);
+  EXPECT_EQ(zipEntries(path).size(), arrays.size());
+  const auto back = readNpz(path);
+  ASSERT_EQ(back.size(), arrays.size());
+  for (const auto& [name, v] : arrays) EXPECT_EQ(back.at(name).as<uint8_t>(), v) << name;
+}
+
 TEST(Npz, EntriesAreDeflatedNpyFilesWithNumpysHeader) {
   test::TempDir tmp;
   const std::string path = (tmp / "h.npz").string();
