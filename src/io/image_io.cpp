@@ -116,18 +116,15 @@ core::LabelImage readLabelPng(const std::string& path, int expected_width, int e
     throw core::IoError(
         path, "expected 8- or 16-bit single-channel label PNG, got " + internal::describeMat(m));
   internal::checkImageSize(m, expected_width, expected_height, path);
-  core::LabelImage out(m.cols, m.rows, 1);
-  for (int v = 0; v < m.rows; ++v) {
-    uint16_t* dst = out.row(v);
-    if (m.depth() == CV_8U) {
-      const uint8_t* src = m.ptr<uint8_t>(v);
-      for (int u = 0; u < m.cols; ++u) dst[u] = src[u] == 255 ? core::kNoLabel : src[u];
-    } else {
-      const uint16_t* src = m.ptr<uint16_t>(v);
-      std::copy(src, src + m.cols, dst);
-    }
+  const cv::Mat c = m.isContinuous() ? m : m.clone();
+  if (c.depth() == CV_8U) {
+    const uint8_t* src = c.ptr<uint8_t>();
+    return core::LabelImage::generated(c.cols, c.rows, 1, [src](size_t i) {
+      return src[i] == 255 ? core::kNoLabel : uint16_t(src[i]);
+    });
   }
-  return out;
+  const uint16_t* src = c.ptr<uint16_t>();
+  return core::LabelImage::generated(c.cols, c.rows, 1, [src](size_t i) { return src[i]; });
 }
 
 void writePng(const std::string& path, const core::Image<uint8_t>& image) {

@@ -98,17 +98,12 @@ bool isValidDepthScale(double scale) {
 }
 
 core::DepthImage depthFromU16(const uint16_t* values, int width, int height, double scale) {
-  core::DepthImage depth(width, height);
-  float* out = depth.data();
-  const size_t n = depth.size();
   // 0 and 0xFFFF (no measurement) become 0 by a multiplication rather than a branch or select,
   // which kept the loop from vectorising (metres ≥ 0, so the product is +0 exactly).
-  for (size_t i = 0; i < n; ++i) {
+  return core::DepthImage::generated(width, height, 1, [values, scale](size_t i) {
     const uint16_t v = values[i];
-    const float metres = static_cast<float>(v / scale);
-    out[i] = metres * static_cast<float>(v != 0xFFFF);
-  }
-  return depth;
+    return static_cast<float>(v / scale) * static_cast<float>(v != 0xFFFF);
+  });
 }
 
 core::ColorImage colorFromMat(const cv::Mat& m, const std::string& path) {
