@@ -32,11 +32,14 @@ std::vector<ClassSurface> labelClassSurfaces(const core::LabelVolume& labels,
                                              const core::LabelSet& label_set) {
   const int K = label_set.numLabels();
   const std::vector<int64_t> counts = labelCounts(labels, K);
+  std::vector<int> present;
+  for (int l = 0; l < K - 1; ++l)
+    if (counts[static_cast<size_t>(l)] > 0) present.push_back(l);
+  std::vector<core::TriangleMesh> meshes = labelSurfaces(labels, present);
   std::vector<ClassSurface> out;
-  for (int l = 0; l < K - 1; ++l) {
-    if (counts[static_cast<size_t>(l)] == 0) continue;
-    ClassSurface s{l, labelSurface(labels, l)};
-    paint(s.mesh, core::labelColor(l, K - 1));
+  for (size_t i = 0; i < present.size(); ++i) {
+    ClassSurface s{present[i], std::move(meshes[i])};
+    paint(s.mesh, core::labelColor(present[i], K - 1));
     out.push_back(std::move(s));
   }
   return out;

@@ -280,12 +280,14 @@ namespace {
 /// Marching cubes on −value (padded by one voxel of 0) at −0.5: inside is value > 0.5, and the
 /// normals point towards decreasing value, i.e. out of the region. Negation is exact, so the
 /// crossing is where the interpolated value itself is 0.5, just as if we meshed `value`.
+/// Marching cubes at −0.5 on −value_of over the grid padded by one voxel of 0. `field` holds the
+/// padded field: sized and zeroed on first use, only its interior rewritten when it is reused.
 template <typename ValueOf>
-core::TriangleMesh paddedSurface(const core::Grid& grid, ValueOf&& value_of) {
+core::TriangleMesh paddedSurface(const core::Grid& grid, ValueOf&& value_of, std::vector<float>& field) {
   core::Grid padded = grid;
   padded.dims = grid.dims + Eigen::Vector3i::Constant(2);
   padded.origin_m = grid.origin_m - Eigen::Vector3d::Constant(grid.voxel_size_m);
-  std::vector<float> field(size_t(padded.numVoxels()), 0.f);
+  if (field.size() != size_t(padded.numVoxels())) field.assign(size_t(padded.numVoxels()), 0.f);
   const int nx = grid.dims.x(), ny = grid.dims.y(), nz = grid.dims.z();
 #pragma omp parallel for schedule(static) if (grid.numVoxels() >= kMinParallelVoxels)
   for (int k = 0; k < nz; ++k) {
@@ -301,20 +303,30 @@ core::TriangleMesh paddedSurface(const core::Grid& grid, ValueOf&& value_of) {
 }  // namespace
 
 core::TriangleMesh labelSurface(const core::LabelVolume& labels, int label) {
+  return std::move(labelSurfaces(labels, {label}).front());
+}
+
+std::vector<core::TriangleMesh> labelSurfaces(const core::LabelVolume& labels, const std::vector<int>& which) {
   labels.grid.validate("labelSurface");
   if (int64_t(labels.labels.size()) != labels.grid.numVoxels()) {
     throw std::invalid_argument("labelSurface: label volume has " +
                                 std::to_string(labels.labels.size()) + " labels but its grid has " +
                                 std::to_string(labels.grid.numVoxels()) + " voxels");
   }
-  if (label < 0 || label > 255) {
-    throw std::invalid_argument("labelSurface: label " + std::to_string(label) +
-                                " is outside [0, 255]");
-  }
-  const uint8_t l = uint8_t(label);
-  if (std::find(labels.labels.begin(), labels.labels.end(), l) == labels.labels.end()) return {};
+  for (int label : which)
+    if (label < 0 || label > 255)
+      throw std::invalid_argument("labelSurface: label " + std::to_string(label) + " is outside [0, 255]");
+  std::vector<core::TriangleMesh> out;
+  std::vector<float> field;
   const uint8_t* data = labels.labels.data();
-  return paddedSurface(labels.grid, [data, l](int64_t n) { return data[n] == l ? 1.f : 0.f; });
+  for (int label : which) {
+    const uint8_t l = uint8_t(label);
+    if (std::find(labels.labels.begin(), labels.labels.end(), l) == labels.labels.end())
+      out.emplace_back();
+    else
+      out.push_back(paddedSurface(labels.grid, [data, l](int64_t n) { return data[n] == l ? 1.f : 0.f; }, field));
+  }
+  return out;
 }
 
 core::TriangleMesh probabilitySurface(const std::vector<float>& probability,
@@ -326,7 +338,8 @@ core::TriangleMesh probabilitySurface(const std::vector<float>& probability,
                                 std::to_string(grid.numVoxels()) + " voxels");
   }
   const float* data = probability.data();
-  return paddedSurface(grid, [data](int64_t n) { return data[n]; });
+  std::vector<float> field;
+  return paddedSurface(grid, [data](int64_t n) { return data[n]; }, field);
 }
 
 }  // namespace semfuse::mesh

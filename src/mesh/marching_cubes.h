@@ -26,6 +26,10 @@ core::TriangleMesh marchingCubes(const std::vector<float>& field, const core::Gr
 /// label's indicator, padded by one voxel so the surface closes at the grid boundary.
 core::TriangleMesh labelSurface(const core::LabelVolume& labels, int label);
 
+/// labelSurface of each of `which`, in that order, sharing one padded indicator field (a float
+/// per voxel of the grid, zeroed once instead of once per label).
+std::vector<core::TriangleMesh> labelSurfaces(const core::LabelVolume& labels, const std::vector<int>& which);
+
 /// Same, on a per-voxel probability (or u) of one label: the surface p = 0.5, padded with 0.
 core::TriangleMesh probabilitySurface(const std::vector<float>& probability, const core::Grid& grid);
 
