@@ -339,6 +339,36 @@ TEST(LabelSurface, SingleVoxelIsAnOctahedronAndDiagonalVoxelsStaySeparate) {
   }
 }
 
+TEST(LabelSurfaces, EachLabelsMeshIsItsOwnLabelSurfaceThoughTheyShareOneField) {
+  // Three boxes, one touching the grid's corner, and an absent label: the field each label
+  // reuses keeps the previous label's interior only where it rewrites it, so every mesh must be
+  // the one labelSurface makes alone, whatever the order.
+  const double h = 0.05;
+  const core::Grid g = makeGrid(12, 10, 9, h, {0.1, 0.2, -0.3});
+  core::LabelVolume labels = boxLabels(g, {1, 1, 1}, {4, 5, 3}, 2);
+  for (int k = 0; k < 4; ++k)
+    for (int j = 6; j < 10; ++j)
+      for (int i = 0; i < 5; ++i) labels.labels[size_t(g.index(i, j, k))] = 5;
+  for (int k = 5; k < 9; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 8; i < 12; ++i) labels.labels[size_t(g.index(i, j, k))] = 1;
+  for (const std::vector<int>& which : {std::vector<int>{0, 1, 2, 5, 7}, std::vector<int>{5, 7, 2, 0, 1}}) {
+    const std::vector<core::TriangleMesh> meshes = labelSurfaces(labels, which);
+    ASSERT_EQ(meshes.size(), which.size());
+    for (size_t i = 0; i < which.size(); ++i) {
+      const core::TriangleMesh alone = labelSurface(labels, which[i]);
+      EXPECT_EQ(meshes[i].vertices, alone.vertices) << "label " << which[i];
+      EXPECT_EQ(meshes[i].triangles, alone.triangles) << "label " << which[i];
+      EXPECT_EQ(meshes[i].empty(), which[i] == 7);
+      if (!meshes[i].empty()) {
+        EXPECT_TRUE(isWatertight(meshes[i])) << "label " << which[i];
+      }
+    }
+  }
+  EXPECT_NEAR(signedVolume(labelSurfaces(labels, {1, 2})[1]), boxVolumeVox(4, 5, 3) * h * h * h, 1e-9);
+  EXPECT_THROW(labelSurfaces(labels, {1, -1}), std::invalid_argument);
+}
+
 TEST(ProbabilitySurface, MatchesTheLabelSurfaceOfAnIndicator) {
   const core::Grid g = makeGrid(7, 8, 9, 0.05, {1, 1, 1});
   const core::LabelVolume labels = boxLabels(g, {1, 2, 0}, {4, 7, 5}, 1);
