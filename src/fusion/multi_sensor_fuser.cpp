@@ -294,10 +294,22 @@ void MultiSensorFuser::tsdfSlices(size_t s, TsdfArray array, int z0, int nz, flo
 }
 
 void MultiSensorFuser::fusedTsdfSlices(TsdfArray array, int z0, int nz, float* out) const {
-  // The weighted mean needs both arrays of every sensor.
-  const core::TsdfVolume fused = fusedTsdf(grid().zSlab(z0, nz));
-  const std::vector<float>& from = array == TsdfArray::kDistance ? fused.tsdf : fused.weight;
-  std::copy(from.begin(), from.end(), out);
+  const core::Grid box = grid().zSlab(z0, nz);
+  if (array == TsdfArray::kDistance) {  // the weighted mean needs both arrays of every sensor
+    const core::TsdfVolume fused = fusedTsdf(box);
+    std::copy(fused.tsdf.begin(), fused.tsdf.end(), out);
+    return;
+  }
+  // The weights alone: their sum, in double and in sensor order as weightedTsdf adds them (0
+  // where no sensor observed, as there).
+  const size_t n = static_cast<size_t>(box.numVoxels());
+  std::vector<double> sum(n, 0.0);
+  std::vector<float> weight(n);
+  for (const auto& b : blocks_) {
+    b.tsdfArray(box, /*weight=*/true, weight.data());
+    for (size_t v = 0; v < n; ++v) sum[v] += weight[v];
+  }
+  for (size_t v = 0; v < n; ++v) out[v] = static_cast<float>(sum[v]);
 }
 
 void MultiSensorFuser::countSlices(size_t s, int z0, int nz, uint32_t* out) const {
