@@ -70,7 +70,7 @@ IntegrationStats MultiSensorFuser::integrate(size_t sensor_index, const std::vec
 
 IntegrationStats MultiSensorFuser::integrateFrames(size_t sensor_index, const std::vector<const core::Frame*>& frames,
                                                    const core::PinholeIntrinsics& intrinsics, double stereo_baseline_m,
-                                                   const std::vector<std::shared_ptr<const internal::DepthTiles>>& tiles) {
+                                                   const std::vector<const FrameCulling*>& culled) {
   if (sensor_index >= names_.size())
     throw std::out_of_range("MultiSensorFuser::integrate: no sensor " + std::to_string(sensor_index));
   if (frames.empty()) return {};
@@ -84,7 +84,8 @@ IntegrationStats MultiSensorFuser::integrateFrames(size_t sensor_index, const st
   const size_t first_new = volume.numBlocks();
   try {
     for (size_t f = 0; f < frames.size(); ++f)
-      blocks.push_back(integrator_.allocate(*frames[f], intrinsics, &volume, crop, f < tiles.size() ? tiles[f] : nullptr));
+      blocks.push_back(f < culled.size() ? integrator_.allocate(*culled[f], &volume)
+                                         : integrator_.allocate(*frames[f], intrinsics, &volume, crop));
   } catch (...) {
     volume.releaseUnused(first_new);  // a later frame of the batch failed: no empty blocks left behind
     throw;
@@ -114,20 +115,23 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   // with one per core or one per frame held, the pool made the integration 10 % slower on the
   // 1000-frame sequence (docs/benchmarks.md).
   const size_t ahead = kFrameBatch + std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
-  // The culling's depth tiles are built beside the decoding too: on the integration's serial
-  // path they left a core idle.
+  // Each frame is culled beside its decoding too (it depends on the frame and the lattice
+  // alone): on the integration's serial path, with a parallel region per frame, the culling
+  // was a third of the integration's wall time and left cores idle.
   const core::FrameParts parts = core::FrameParts::forFusion(features_);
   struct Loaded {
     core::Frame frame;
-    std::shared_ptr<const internal::DepthTiles> tiles;
+    FrameCulling culling;
   };
+  const core::PinholeIntrinsics& intrinsics = stream.info().intrinsics;
+  const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
   std::deque<std::future<Loaded>> next;
   size_t launched = 0;
   const auto launch = [&] {
     while (launched < used && next.size() < ahead) {
-      next.push_back(std::async(std::launch::async, [this, &stream, parts, i = first + launched * frame_step] {
-        Loaded l{stream.load(i, parts), nullptr};
-        l.tiles = integrator_.depthTiles(l.frame);
+      next.push_back(std::async(std::launch::async, [this, &stream, &intrinsics, crop, parts, i = first + launched * frame_step] {
+        Loaded l{stream.load(i, parts), {}};
+        l.culling = integrator_.cull(l.frame, intrinsics, lattice_, num_labels_, crop, /*parallel=*/false);
         return l;
       }));
       ++launched;
@@ -142,12 +146,12 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
       launch();
     }
     std::vector<const core::Frame*> frames;
-    std::vector<std::shared_ptr<const internal::DepthTiles>> tiles;
+    std::vector<const FrameCulling*> culled;
     for (const Loaded& l : batch) {
       frames.push_back(&l.frame);
-      tiles.push_back(l.tiles);
+      culled.push_back(&l.culling);
     }
-    integrateFrames(sensor_index, frames, stream.info().intrinsics, stream.info().stereo_baseline_m, tiles);
+    integrateFrames(sensor_index, frames, intrinsics, stream.info().stereo_baseline_m, culled);
     for (size_t f = 0; f < batch.size(); ++f) {
       ++n;
       if (progress) progress(n, used);

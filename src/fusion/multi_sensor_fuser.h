@@ -122,11 +122,11 @@ class MultiSensorFuser {
   core::LabelVolume inputLabels() const;
 
  private:
-  /// integrate() of frames whose culling tiles (SemanticTsdfIntegrator::depthTiles) may be
-  /// built already (`tiles`, empty or one per frame).
+  /// integrate() of frames that may be culled already (SemanticTsdfIntegrator::cull; `culled`
+  /// empty or one per frame).
   IntegrationStats integrateFrames(size_t sensor_index, const std::vector<const core::Frame*>& frames,
                                    const core::PinholeIntrinsics& intrinsics, double stereo_baseline_m,
-                                   const std::vector<std::shared_ptr<const internal::DepthTiles>>& tiles);
+                                   const std::vector<const FrameCulling*>& culled);
   std::vector<const core::BlockVolume*> blockPtrs() const;
   /// Forgets the dense copies (after an integration).
   void invalidateDense();

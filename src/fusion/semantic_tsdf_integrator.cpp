@@ -415,24 +415,25 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
   return {num_blocks, processed, visited, updated};
 }
 
-std::shared_ptr<const internal::DepthTiles> SemanticTsdfIntegrator::depthTiles(const core::Frame& frame) const {
-  return std::make_shared<const internal::DepthTiles>(frame.depth_m, internal::minDepth(options_),
-                                                      internal::maxDepth(options_));
+FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                                             core::BlockVolume* volume, const VoxelBox* crop) const {
+  if (!volume) throw std::invalid_argument("SemanticTsdfIntegrator::allocate: no output volume");
+  return allocate(cull(frame, intrinsics, volume->lattice(), volume->numLabels(), crop), volume);
 }
 
-FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
-                                             core::BlockVolume* volume, const VoxelBox* crop,
-                                             std::shared_ptr<const internal::DepthTiles> tiles) const {
+FrameCulling SemanticTsdfIntegrator::cull(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                                          const core::VoxelLattice& lattice, int num_labels, const VoxelBox* crop,
+                                          bool parallel) const {
   const char* fn = "SemanticTsdfIntegrator::allocate";
-  if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
-  const core::VoxelLattice& lattice = volume->lattice();
   const float band = static_cast<float>(bandMetres(lattice.voxel_size_m));
-  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, volume->numLabels(), lattice.voxel_size_m, options_);
-  FrameBlocks out;
-  out.first_new = volume->numBlocks();
+  const PreparedFrame p = prepareFrame(fn, frame, intrinsics, num_labels, lattice.voxel_size_m, options_);
+  FrameCulling out;
+  out.lattice = lattice;
+  out.num_labels = num_labels;
 
   const core::Grid lgrid = internal::latticeGrid(lattice);
-  if (!tiles) tiles = depthTiles(frame);
+  auto tiles = std::make_shared<const internal::DepthTiles>(frame.depth_m, internal::minDepth(options_),
+                                                            internal::maxDepth(options_));
   out.culler = std::make_shared<const internal::BlockCuller>(lgrid, std::move(tiles), intrinsics, p.T_camera_world,
                                                              band, p.view.camera.min_depth, /*need_free=*/true);
   const internal::BlockCuller& culler = *out.culler;
@@ -465,17 +466,13 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
   const Eigen::Vector3i b0 = core::blockOf(lo), b1 = core::blockOf((hi.array() - 1).matrix());
   const Eigen::Vector3i ns = ((b1 - b0).array() / 4 + 1).matrix();
   const int64_t num_super = int64_t(ns.x()) * ns.y() * ns.z();
-  struct Candidate {
-    Eigen::Vector3i block;
-    bool band, in_front;
-  };
-  std::vector<std::vector<Candidate>> found(static_cast<size_t>(num_super));
+  std::vector<std::vector<FrameCulling::Block>> found(static_cast<size_t>(num_super));
   const auto clip = [&](const Eigen::Vector3i& a, const Eigen::Vector3i& b, Eigen::Vector3i* clo, Eigen::Vector3i* chi) {
     *clo = a.cwiseMax(lo);
     *chi = b.cwiseMin(hi);
     return ((*clo).array() < (*chi).array()).all();
   };
-#pragma omp parallel for schedule(dynamic, 4)
+#pragma omp parallel for schedule(dynamic, 4) if (parallel)
   for (int64_t n = 0; n < num_super; ++n) {
     const Eigen::Vector3i sc = b0 + 4 * Eigen::Vector3i(static_cast<int>(n % ns.x()), static_cast<int>((n / ns.x()) % ns.y()),
                                                         static_cast<int>(n / (int64_t(ns.x()) * ns.y())));
@@ -492,26 +489,42 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const core::Frame& frame, const cor
         found[static_cast<size_t>(n)].push_back({bc, r.band, culler.update(r) != Update::kProject});
     }
   }
+  size_t total = 0;
+  for (const auto& list : found) total += list.size();
+  out.blocks.reserve(total);
+  for (const auto& list : found) out.blocks.insert(out.blocks.end(), list.begin(), list.end());
+  return out;
+}
 
+FrameBlocks SemanticTsdfIntegrator::allocate(const FrameCulling& culling, core::BlockVolume* volume) const {
+  const char* fn = "SemanticTsdfIntegrator::allocate";
+  if (!volume) throw std::invalid_argument(std::string(fn) + ": no output volume");
+  const core::VoxelLattice& lattice = volume->lattice();
+  if (culling.num_labels != volume->numLabels() || culling.lattice.voxel_size_m != lattice.voxel_size_m ||
+      culling.lattice.origin_m != lattice.origin_m)
+    throw std::invalid_argument(std::string(fn) + ": the frame was culled for another lattice or label count");
+  FrameBlocks out;
+  out.first_new = volume->numBlocks();
+  out.culler = culling.culler;
   // Reserve the memory up front, so that a scene too large fails with a clear message.
   uint64_t new_bytes = 0;
-  for (const auto& list : found)
-    for (const Candidate& c : list) {
-      const int32_t slot = volume->index().find(c.block);
-      if (slot == core::BlockIndex::kAbsent)
-        new_bytes += volume->countBytes() + (volume->hasFeatures() ? volume->featureBytes() : 0) +
-                     (c.band ? volume->surfaceBytes() : 0);
-      else if (c.band && !volume->block(slot).surface)
-        new_bytes += volume->surfaceBytes();
-    }
+  for (const FrameCulling::Block& c : culling.blocks) {
+    const int32_t slot = volume->index().find(c.coords);
+    if (slot == core::BlockIndex::kAbsent)
+      new_bytes += volume->countBytes() + (volume->hasFeatures() ? volume->featureBytes() : 0) +
+                   (c.band ? volume->surfaceBytes() : 0);
+    else if (c.band && !volume->block(slot).surface)
+      new_bytes += volume->surfaceBytes();
+  }
   if (new_bytes > 0)
     core::checkAllocation(new_bytes, "the voxel blocks of the next frame (" + std::to_string(volume->numBlocks()) +
                                          " blocks, " + core::formatBytes(volume->bytes()) + " held)");
-  for (const auto& list : found)
-    for (const Candidate& c : list) {
-      out.slots.push_back(volume->allocate(c.block));
-      out.in_front.push_back(c.in_front);
-    }
+  out.slots.reserve(culling.blocks.size());
+  out.in_front.reserve(culling.blocks.size());
+  for (const FrameCulling::Block& c : culling.blocks) {
+    out.slots.push_back(volume->allocate(c.coords));
+    out.in_front.push_back(c.in_front);
+  }
   return out;
 }
 

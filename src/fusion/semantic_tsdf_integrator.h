@@ -39,8 +39,24 @@ struct VoxelBox {
 
 namespace internal {
 class BlockCuller;
-class DepthTiles;
 }
+
+/// The blocks one frame may update, found by the conservative culling
+/// (SemanticTsdfIntegrator::cull) before any is allocated. They depend on the frame and the
+/// lattice alone, not on what a volume holds, so that the threads decoding frames find them
+/// beside the integration instead of on its serial path.
+struct FrameCulling {
+  struct Block {
+    Eigen::Vector3i coords;  ///< lattice block coordinates
+    bool band;               ///< some voxel may fall into the band (the block needs a surface tier)
+    bool in_front;           ///< FrameBlocks::in_front
+  };
+  std::vector<Block> blocks;  ///< in allocation order (independent of the thread count)
+  core::VoxelLattice lattice;
+  int num_labels = 0;
+  /// The frame's culling test, built once for allocation, integration and features.
+  std::shared_ptr<const internal::BlockCuller> culler;
+};
 
 /// The blocks of a BlockVolume one frame may update (SemanticTsdfIntegrator::allocate).
 struct FrameBlocks {
@@ -86,14 +102,20 @@ class SemanticTsdfIntegrator {
   /// Sparse fusion, step 1: allocates in `volume` every block the frame may update (band or
   /// free space, by the same conservative culling); nothing outside `crop` when given. Throws
   /// std::invalid_argument naming the memory held when the new blocks (with surface tiers
-  /// wherever the band may reach) might not fit in the available memory.
-  /// `tiles`: the frame's depthTiles(), when built already.
+  /// wherever the band may reach) might not fit in the available memory. The same as
+  /// allocate(cull(…), volume).
   FrameBlocks allocate(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
-                       core::BlockVolume* volume, const VoxelBox* crop = nullptr,
-                       std::shared_ptr<const internal::DepthTiles> tiles = nullptr) const;
-  /// The min/max depth tiles of `frame` that allocate() culls with: threads that decode frames
-  /// build them there, off the integration's serial path.
-  std::shared_ptr<const internal::DepthTiles> depthTiles(const core::Frame& frame) const;
+                       core::BlockVolume* volume, const VoxelBox* crop = nullptr) const;
+  /// Step 1a, thread-safe: the blocks of `lattice` (a volume of `num_labels` labels) the frame
+  /// may update, nothing outside `crop` when given; checks the frame as allocate() does.
+  /// `parallel`: spread the test over the OpenMP threads (false inside threads of one's own,
+  /// which would each start a team of their own).
+  FrameCulling cull(const core::Frame& frame, const core::PinholeIntrinsics& intrinsics,
+                    const core::VoxelLattice& lattice, int num_labels, const VoxelBox* crop = nullptr,
+                    bool parallel = true) const;
+  /// Step 1b: allocates the blocks of `culling` in `volume` (of the culling's lattice and
+  /// labels), with allocate()'s memory check.
+  FrameBlocks allocate(const FrameCulling& culling, core::BlockVolume* volume) const;
   /// Step 2: the same updates as the dense integrate(), into the blocks `blocks`, giving a
   /// block its surface tier when a band voxel first lands in it (then
   /// BlockVolume::releaseUnused drops the blocks the frame did not touch).

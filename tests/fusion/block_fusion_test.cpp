@@ -200,6 +200,49 @@ TEST(BlockFusion, FramesIntegratedTogetherEqualFramesOneByOne) {
   EXPECT_GT(std::count_if(tsdf.tsdf.begin(), tsdf.tsdf.end(), [](float d) { return d > 0.039f; }), 1000);
 }
 
+// The culling a decoding thread runs alone (no OpenMP team of its own) finds the blocks the
+// integration's parallel culling finds, in the same order, and allocating them gives the same
+// slots; a culling made for another lattice or label count is refused.
+TEST(BlockFusion, CullingInAThreadOfItsOwnFindsTheSameBlocksInTheSameOrder) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::VoxelLattice lattice{{0.013, -0.007, 0.002}, 0.02};
+  const auto frames = boxViews(K, 4);
+  const SemanticTsdfIntegrator integrator;
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(std::max(2, threads));
+  core::BlockVolume parallel(lattice, kLabels, 0.04f, 0.5f), alone(lattice, kLabels, 0.04f, 0.5f);
+  size_t blocks = 0, band = 0, in_front = 0;
+  for (const core::Frame& f : frames) {
+    const FrameCulling a = integrator.cull(f, K, lattice, kLabels, nullptr, /*parallel=*/true);
+    const FrameCulling b = integrator.cull(f, K, lattice, kLabels, nullptr, /*parallel=*/false);
+    ASSERT_EQ(a.blocks.size(), b.blocks.size());
+    for (size_t i = 0; i < a.blocks.size(); ++i) {
+      ASSERT_EQ(a.blocks[i].coords, b.blocks[i].coords) << i;
+      ASSERT_EQ(a.blocks[i].band, b.blocks[i].band) << i;
+      ASSERT_EQ(a.blocks[i].in_front, b.blocks[i].in_front) << i;
+      band += a.blocks[i].band;
+      in_front += a.blocks[i].in_front;
+    }
+    blocks += a.blocks.size();
+    const FrameBlocks from_frame = integrator.allocate(f, K, &parallel);
+    const FrameBlocks from_culling = integrator.allocate(b, &alone);
+    EXPECT_EQ(from_frame.slots, from_culling.slots);
+    EXPECT_EQ(from_frame.in_front, from_culling.in_front);
+    EXPECT_EQ(from_frame.first_new, from_culling.first_new);
+  }
+  omp_set_num_threads(threads);
+  // Both kinds of block occur, and blocks the band reaches.
+  EXPECT_GT(band, 150u);
+  EXPECT_GT(in_front, 40u);
+  EXPECT_GT(blocks, band + in_front);
+  const FrameCulling c = integrator.cull(frames[0], K, lattice, kLabels);
+  core::BlockVolume other_labels(lattice, kLabels + 1, 0.04f, 0.5f);
+  EXPECT_THROW(integrator.allocate(c, &other_labels), std::invalid_argument);
+  core::BlockVolume other_lattice({{0.0, -0.007, 0.002}, 0.02}, kLabels, 0.04f, 0.5f);
+  EXPECT_THROW(integrator.allocate(c, &other_lattice), std::invalid_argument);
+  EXPECT_EQ(other_labels.numBlocks() + other_lattice.numBlocks(), 0u);
+}
+
 // A batch whose later frame is rejected leaves the volume as it was: no empty blocks from the
 // frames allocated before it.
 TEST(BlockFusion, ABatchWithABadFrameLeavesNoBlocksBehind) {
