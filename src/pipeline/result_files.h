@@ -24,4 +24,8 @@ nlohmann::json writeMeshFile(const std::string& dir, const std::string& file,
 nlohmann::json writeClassMeshes(const std::string& dir, const std::vector<mesh::ClassSurface>& surfaces,
                                 const core::LabelSet& labels);
 
+/// The meshes of the PLY files, in order, read one file per thread (the report reads a dozen
+/// back); throws the first file's error.
+std::vector<core::TriangleMesh> readMeshFiles(const std::vector<std::string>& files);
+
 }  // namespace semfuse::pipeline

@@ -1,5 +1,7 @@
 #include "pipeline/result_render.h"
 
+#include "pipeline/result_files.h"
+
 #include "core/palette.h"
 #include "io/image_io.h"
 #include "io/ply.h"
@@ -97,8 +99,7 @@ void fill(core::ColorImage& image, int x0, int y0, int w, int h, const std::arra
 
 core::ColorImage renderMeshFiles(const std::vector<std::string>& files, const RenderView& view) {
   if (files.empty()) throw std::invalid_argument("nothing to render: no meshes");
-  std::vector<core::TriangleMesh> meshes;
-  for (const auto& f : files) meshes.push_back(io::readPly(f));
+  std::vector<core::TriangleMesh> meshes = readMeshFiles(files);
   const std::vector<const core::TriangleMesh*> visible = prepare(meshes, view);
   if (visible.empty()) throw std::invalid_argument("nothing to render: all meshes are empty");
   const core::PinholeIntrinsics K = viewIntrinsics(view);
@@ -107,7 +108,7 @@ core::ColorImage renderMeshFiles(const std::vector<std::string>& files, const Re
 
 FigurePanel resultPanel(const std::string& dir, const std::string& title) {
   FigurePanel p{title, {}};
-  for (const auto& f : resultMeshFiles(dir, false)) p.meshes.push_back(io::readPly(f));
+  p.meshes = readMeshFiles(resultMeshFiles(dir, false));
   return p;
 }
 

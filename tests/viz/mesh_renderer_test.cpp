@@ -1,6 +1,9 @@
 #include "viz/mesh_renderer.h"
 
 #include <gtest/gtest.h>
+#include <omp.h>
+
+#include <random>
 
 namespace semfuse::viz {
 namespace {
@@ -36,6 +39,46 @@ TEST(MeshRenderer, NearerSurfaceHidesFartherAndBackgroundIsWhite) {
   EXPECT_EQ(img(0, 0, 0), 255);
   EXPECT_EQ(img(0, 0, 1), 255);
   EXPECT_EQ(img(0, 0, 2), 255);
+}
+
+// Threads draw rows of their own; a pixel must still see the triangles in mesh order. Random
+// triangles in three planes (overlaps within a plane tie: the first drawn wins), all
+// across the image: any thread count gives the one-thread image, pixel for pixel.
+TEST(MeshRenderer, ImageIsTheSameForAnyThreadCount) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> xy(-1.4f, 1.4f);
+  std::vector<core::TriangleMesh> meshes(3);
+  for (size_t m = 0; m < meshes.size(); ++m) {
+    core::TriangleMesh& mesh = meshes[m];
+    for (int t = 0; t < 400; ++t) {
+      const float z = 2.f + 0.25f * static_cast<float>(t % 3);
+      const Eigen::Vector3f c(xy(rng), xy(rng), z);
+      for (int k = 0; k < 3; ++k) {
+        mesh.vertices.push_back(c + Eigen::Vector3f(0.3f * xy(rng), 0.3f * xy(rng), 0.f));
+        mesh.vertex_colors.push_back({static_cast<uint8_t>(80 * m), static_cast<uint8_t>(t % 256), 200});
+      }
+      mesh.triangles.push_back({3 * t, 3 * t + 1, 3 * t + 2});
+    }
+  }
+  const std::vector<const core::TriangleMesh*> all{&meshes[0], &meshes[1], &meshes[2]};
+  const core::RigidTransform cam = lookAtCamera({0, 0, 0}, {0, 0, 1}, {0, -1, 0});
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const core::ColorImage one = renderMeshes(all, camera(), cam);
+  int drawn = 0;
+  for (int v = 0; v < 48; ++v)
+    for (int u = 0; u < 64; ++u) drawn += one(u, v, 2) != 255 || one(u, v, 1) != 255;
+  EXPECT_GT(drawn, 64 * 48 / 2);
+  for (const int t : {2, 3, 5}) {
+    omp_set_num_threads(t);
+    const core::ColorImage many = renderMeshes(all, camera(), cam);
+    int differ = 0;
+    for (int v = 0; v < 48; ++v)
+      for (int u = 0; u < 64; ++u)
+        for (int ch = 0; ch < 3; ++ch) differ += many(u, v, ch) != one(u, v, ch);
+    EXPECT_EQ(differ, 0) << t << " threads";
+  }
+  omp_set_num_threads(threads);
 }
 
 TEST(MeshRenderer, OverviewCameraSeesTheWholeBox) {
