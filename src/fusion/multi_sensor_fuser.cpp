@@ -109,12 +109,12 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   end = std::min(end, stream.size());
   const size_t used = first < end ? (end - first + frame_step - 1) / frame_step : 0;
   // Frames are integrated kFrameBatch at a time (block by block, SemanticTsdfIntegrator), and
-  // the next ones decoded meanwhile, one per core, and only what fusion reads: loading (PNG
-  // decoding) costs more than integrating. At most that many frames are held, so memory stays
-  // bounded for any sequence length. A thread per frame, not a pool of persistent decoders:
-  // with one per core or one per frame held, the pool made the integration 10 % slower on the
-  // 1000-frame sequence (docs/benchmarks.md).
-  const size_t ahead = kFrameBatch + std::max<size_t>(2, static_cast<size_t>(omp_get_max_threads()));
+  // the next batch and one frame more decoded meanwhile, each in a thread of its own, and only
+  // what fusion reads. At most that many frames are held, so memory stays bounded for any
+  // sequence length. More decoding threads in flight (a core's worth more, or a batch more)
+  // only took the cores from the integration: 2 % and 4 % slower on the 1000-frame sequence; a
+  // pool of persistent decoders instead of a thread per frame, 10 % slower (docs/benchmarks.md).
+  const size_t ahead = kFrameBatch + 1;
   // Each frame is culled beside its decoding too (it depends on the frame and the lattice
   // alone): on the integration's serial path, with a parallel region per frame, the culling
   // was a third of the integration's wall time and left cores idle.
