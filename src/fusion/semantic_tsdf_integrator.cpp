@@ -372,6 +372,26 @@ PreparedFrame prepareFrame(const char* fn, const core::Frame& frame, const core:
   return out;
 }
 
+/// Sorts a batch's visits (slot · 2⁶ + frame · 2 + in_front, pushed frame by frame) by slot,
+/// each slot's frames staying in order — the order of sorting the whole keys — by a stable
+/// radix sort on the slot's 11-bit digits: a comparison sort of the batch's thousands of visits,
+/// on the integration's serial path, was 1 % of `fuse`'s time.
+void sortVisitsBySlot(std::vector<uint64_t>* visits) {
+  constexpr int kDigit = 11;
+  constexpr uint64_t kMask = (uint64_t(1) << kDigit) - 1;
+  uint64_t max_slot = 0;
+  for (const uint64_t v : *visits) max_slot = std::max(max_slot, v >> 6);
+  std::vector<uint64_t> sorted(visits->size());
+  for (int digit = 0; (max_slot >> digit) != 0; digit += kDigit) {
+    const int shift = 6 + digit;
+    size_t start[(1 << kDigit) + 1] = {};
+    for (const uint64_t v : *visits) ++start[((v >> shift) & kMask) + 1];
+    for (size_t d = 1; d <= kMask + 1; ++d) start[d] += start[d - 1];
+    for (const uint64_t v : *visits) sorted[start[(v >> shift) & kMask]++] = v;
+    visits->swap(sorted);
+  }
+}
+
 }  // namespace
 
 IntegrationStats SemanticTsdfIntegrator::integrate(const core::Frame& frame,
@@ -569,7 +589,7 @@ IntegrationStats SemanticTsdfIntegrator::integrate(const std::vector<const core:
     work.push_back({p, selectBoxFn<BlockLayout>(p.source, true, true), fb.culler.get()});
     for (size_t i = 0; i < fb.slots.size(); ++i) visits.push_back(uint64_t(fb.slots[i]) << 6 | f << 1 | fb.in_front[i]);
   }
-  std::sort(visits.begin(), visits.end());
+  sortVisitsBySlot(&visits);
   std::vector<size_t> first_visit;  // of each block
   for (size_t v = 0; v < visits.size(); ++v)
     if (v == 0 || visits[v] >> 6 != visits[v - 1] >> 6) first_visit.push_back(v);

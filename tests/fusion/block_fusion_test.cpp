@@ -200,6 +200,28 @@ TEST(BlockFusion, FramesIntegratedTogetherEqualFramesOneByOne) {
   EXPECT_GT(std::count_if(tsdf.tsdf.begin(), tsdf.tsdf.end(), [](float d) { return d > 0.039f; }), 1000);
 }
 
+// The same with thousands of blocks in a batch, more than one 11-bit digit of slots (the
+// batch's visits are grouped by slot by a radix sort, digit by digit).
+TEST(BlockFusion, BatchesOfThousandsOfBlocksEqualFramesOneByOne) {
+  const core::PinholeIntrinsics K = tinyCamera();
+  const core::VoxelLattice lattice{{0.013, -0.007, 0.002}, 0.005};
+  const auto frames = boxViews(K, 3);
+  MultiSensorFuser one(lattice, kLabels, {"cam"}), together(lattice, kLabels, {"cam"});
+  for (const core::Frame& f : frames) one.integrate(0, f, K);
+  together.integrate(0, {&frames[0], &frames[1], &frames[2]}, K);
+  const core::BlockVolume& a = one.blocks(0);
+  const core::BlockVolume& b = together.blocks(0);
+  ASSERT_GT(a.numBlocks(), 1u << 11);
+  ASSERT_EQ(a.numBlocks(), b.numBlocks());
+  Eigen::Vector3i lo, hi;
+  ASSERT_TRUE(a.bounds(&lo, &hi));
+  const core::Grid box = lattice.box(lo, hi);
+  EXPECT_EQ(a.count(box), b.count(box));
+  EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
+  EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
+  EXPECT_EQ(a.tsdf(box).weight, b.tsdf(box).weight);
+}
+
 // The culling a decoding thread runs alone (no OpenMP team of its own) finds the blocks the
 // integration's parallel culling finds, in the same order, and allocating them gives the same
 // slots; a culling made for another lattice or label count is refused.
