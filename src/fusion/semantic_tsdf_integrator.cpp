@@ -528,8 +528,11 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const FrameCulling& culling, core::
   out.culler = culling.culler;
   // Reserve the memory up front, so that a scene too large fails with a clear message.
   uint64_t new_bytes = 0;
+  std::vector<int32_t> held;  // each block's slot, or kAbsent: looked up once (the lookups are serial)
+  held.reserve(culling.blocks.size());
   for (const FrameCulling::Block& c : culling.blocks) {
     const int32_t slot = volume->index().find(c.coords);
+    held.push_back(slot);
     if (slot == core::BlockIndex::kAbsent)
       new_bytes += volume->countBytes() + (volume->hasFeatures() ? volume->featureBytes() : 0) +
                    (c.band ? volume->surfaceBytes() : 0);
@@ -541,8 +544,9 @@ FrameBlocks SemanticTsdfIntegrator::allocate(const FrameCulling& culling, core::
                                          " blocks, " + core::formatBytes(volume->bytes()) + " held)");
   out.slots.reserve(culling.blocks.size());
   out.in_front.reserve(culling.blocks.size());
-  for (const FrameCulling::Block& c : culling.blocks) {
-    out.slots.push_back(volume->allocate(c.coords));
+  for (size_t i = 0; i < culling.blocks.size(); ++i) {
+    const FrameCulling::Block& c = culling.blocks[i];
+    out.slots.push_back(held[i] != core::BlockIndex::kAbsent ? held[i] : volume->allocate(c.coords));
     out.in_front.push_back(c.in_front);
   }
   return out;
