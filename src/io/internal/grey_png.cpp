@@ -3,7 +3,7 @@
 #include <libdeflate.h>
 
 #if defined(__SSE2__)
-#include <emmintrin.h>
+#include <tmmintrin.h>
 #endif
 
 #include <algorithm>
@@ -37,12 +37,16 @@ libdeflate_decompressor* threadDecompressor() {
 
 /// Reverses the Sub filter: a running sum (mod 256) of every bpp-th byte. For one- and
 /// two-byte pixels — every grey PNG — 16 bytes at a time: a prefix sum inside the vector by
-/// shifted adds, plus the previous vector's last pixel. The byte loop was bound by its chain
-/// of dependent additions (each byte waits for the one bpp before it).
+/// shifted adds, plus the previous vector's last pixel, broadcast from the register (read back
+/// from the row just stored, it waited on the store every vector: half the decoder's time
+/// outside inflation). The byte loop was bound by its chain of dependent additions (each byte
+/// waits for the one bpp before it).
 void unfilterSub(uint8_t* row, size_t n, size_t bpp) {
   size_t x = bpp;
-#if defined(__SSE2__)
+#if defined(__SSSE3__)
   if (bpp == 1 || bpp == 2) {
+    // Byte i of the broadcast: the last pixel's byte i % bpp.
+    const __m128i last_pixel = bpp == 1 ? _mm_set1_epi8(15) : _mm_set1_epi16(0x0f0e);
     __m128i carry = _mm_setzero_si128();  // the last reconstructed pixel, in every lane
     for (x = 0; x + 16 <= n; x += 16) {
       __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x));
@@ -52,9 +56,7 @@ void unfilterSub(uint8_t* row, size_t n, size_t bpp) {
       v = _mm_add_epi8(v, _mm_slli_si128(v, 8));
       v = _mm_add_epi8(v, carry);
       _mm_storeu_si128(reinterpret_cast<__m128i*>(row + x), v);
-      uint16_t last;
-      std::memcpy(&last, row + x + 14, 2);
-      carry = bpp == 1 ? _mm_set1_epi8(static_cast<char>(row[x + 15])) : _mm_set1_epi16(static_cast<int16_t>(last));
+      carry = _mm_shuffle_epi8(v, last_pixel);
     }
     x = std::max(x, bpp);
   }
