@@ -12,6 +12,7 @@
 #include <omp.h>
 
 #include <cstdlib>
+#include <future>
 
 namespace semfuse::pipeline {
 
@@ -104,7 +105,11 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
   const bool dense = available == 0 || dense_bytes <= available / 2;
   const core::Stopwatch meshing;
   nlohmann::json meshes = nlohmann::json::array();
-  meshes.push_back(writeMeshFile(dir, "mesh_tsdf.ply", "tsdf", fusedTsdfSurface(fuser, dataset.labels)));
+  // The TSDF mesh is written (PLY encoding, the topology check: one core's work) beside the
+  // class meshes, which keep both cores busy.
+  const core::TriangleMesh tsdf_surface = fusedTsdfSurface(fuser, dataset.labels);
+  std::future<nlohmann::json> tsdf_record =
+      std::async(std::launch::async, [&] { return writeMeshFile(dir, "mesh_tsdf.ply", "tsdf", tsdf_surface); });
   double mesh_s = meshing.seconds(), combine_s = 0, write_s = 0;
   nlohmann::json label_counts;
   if (dense) {
@@ -112,14 +117,18 @@ FuseReport fuseToDirectory(const core::Dataset& dataset, const fusion::DatasetFu
     const core::LabelVolume labels = fuser.inputLabels();
     combine_s = combine.seconds();
     const core::Stopwatch class_meshing;
-    for (auto& m : writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels))
-      meshes.push_back(m);
+    const nlohmann::json class_records =
+        writeClassMeshes(dir, mesh::labelClassSurfaces(labels, dataset.labels), dataset.labels);
+    meshes.push_back(tsdf_record.get());
+    for (const auto& m : class_records) meshes.push_back(m);
     mesh_s += class_meshing.seconds();
     const core::Stopwatch writing;
     writeVolumes(dir + "/volumes.npz", fuser, labels);
     write_s = writing.seconds();
     label_counts = io::labelCountsJson(labels.labels, dataset.labels);
   } else {
+    meshes.push_back(tsdf_record.get());
+    mesh_s = meshing.seconds();
     progress.report("the dense grid " + fuser.grid().describe() + " would need " + core::formatBytes(dense_bytes) +
                     " of " + core::formatBytes(available) +
                     " available: wrote the TSDF mesh from the blocks, no volumes.npz or class meshes "
