@@ -88,6 +88,19 @@ void expectEqualToDense(const core::BlockVolume& blocks, const Dense& dense) {
   }
 }
 
+// The two volumes hold as many blocks and, on the box of the first's, the same values.
+void expectSameBlocks(const core::BlockVolume& a, const core::BlockVolume& b, const core::VoxelLattice& lattice) {
+  ASSERT_EQ(a.numBlocks(), b.numBlocks());
+  Eigen::Vector3i lo, hi;
+  ASSERT_TRUE(a.bounds(&lo, &hi));
+  const core::Grid box = lattice.box(lo, hi);
+  EXPECT_EQ(a.count(box), b.count(box));
+  EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
+  EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
+  EXPECT_EQ(a.tsdf(box).weight, b.tsdf(box).weight);
+  if (a.hasFeatures()) EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+}
+
 TEST(BlockFusion, CroppedToAGridEqualsDenseFusionOnIt) {
   const core::PinholeIntrinsics K = tinyCamera();
   const core::Grid grid = core::Grid::fromBounds({-0.5, -0.5, -0.1}, {0.5, 0.5, 0.6}, 0.02);
@@ -150,13 +163,7 @@ TEST(BlockFusion, ResultIsIndependentOfThreadCount) {
   omp_set_num_threads(std::max(2, threads));
   fuseBlocks(frames, K, &b);
   omp_set_num_threads(threads);
-  ASSERT_EQ(a.numBlocks(), b.numBlocks());
-  Eigen::Vector3i lo, hi;
-  ASSERT_TRUE(a.bounds(&lo, &hi));
-  const core::Grid box = lattice.box(lo, hi);
-  EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
-  EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
-  EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+  expectSameBlocks(a, b, lattice);
 }
 
 // Frames integrated a few at a time, block by block, give what they give one by one: the
@@ -209,17 +216,8 @@ TEST(BlockFusion, BatchesOfThousandsOfBlocksEqualFramesOneByOne) {
   MultiSensorFuser one(lattice, kLabels, {"cam"}), together(lattice, kLabels, {"cam"});
   for (const core::Frame& f : frames) one.integrate(0, f, K);
   together.integrate(0, {&frames[0], &frames[1], &frames[2]}, K);
-  const core::BlockVolume& a = one.blocks(0);
-  const core::BlockVolume& b = together.blocks(0);
-  ASSERT_GT(a.numBlocks(), 1u << 11);
-  ASSERT_EQ(a.numBlocks(), b.numBlocks());
-  Eigen::Vector3i lo, hi;
-  ASSERT_TRUE(a.bounds(&lo, &hi));
-  const core::Grid box = lattice.box(lo, hi);
-  EXPECT_EQ(a.count(box), b.count(box));
-  EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
-  EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
-  EXPECT_EQ(a.tsdf(box).weight, b.tsdf(box).weight);
+  ASSERT_GT(one.blocks(0).numBlocks(), 1u << 11);
+  expectSameBlocks(one.blocks(0), together.blocks(0), lattice);
 }
 
 // The culling a decoding thread runs alone (no OpenMP team of its own) finds the blocks the
