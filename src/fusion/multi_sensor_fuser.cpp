@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <exception>
 #include <future>
 #include <limits>
 #include <stdexcept>
@@ -80,12 +81,35 @@ IntegrationStats MultiSensorFuser::integrateFrames(size_t sensor_index, const st
                                 std::to_string(frames.size()));
   core::BlockVolume& volume = blocks_[sensor_index];
   const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
+  // Frames not culled yet are culled here: one frame per thread when there are several (a
+  // parallel region per frame spent its time starting and joining), each frame's error kept
+  // for its turn, so that a batch fails as frame-by-frame allocation would.
+  std::vector<FrameCulling> own(frames.size() - std::min(frames.size(), culled.size()));
+  std::vector<std::exception_ptr> failed(own.size());
+  const auto cullOwn = [&](size_t i, bool parallel) {
+    try {
+      own[i] = integrator_.cull(*frames[culled.size() + i], intrinsics, lattice_, num_labels_, crop, parallel);
+    } catch (...) {
+      failed[i] = std::current_exception();
+    }
+  };
+  if (own.size() == 1) {
+    cullOwn(0, /*parallel=*/true);
+  } else {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int64_t i = 0; i < static_cast<int64_t>(own.size()); ++i) cullOwn(size_t(i), /*parallel=*/false);
+  }
   std::vector<FrameBlocks> blocks;
   const size_t first_new = volume.numBlocks();
   try {
-    for (size_t f = 0; f < frames.size(); ++f)
-      blocks.push_back(f < culled.size() ? integrator_.allocate(*culled[f], &volume)
-                                         : integrator_.allocate(*frames[f], intrinsics, &volume, crop));
+    for (size_t f = 0; f < frames.size(); ++f) {
+      if (f < culled.size()) {
+        blocks.push_back(integrator_.allocate(*culled[f], &volume));
+      } else {
+        if (failed[f - culled.size()]) std::rethrow_exception(failed[f - culled.size()]);
+        blocks.push_back(integrator_.allocate(own[f - culled.size()], &volume));
+      }
+    }
   } catch (...) {
     volume.releaseUnused(first_new);  // a later frame of the batch failed: no empty blocks left behind
     throw;
