@@ -87,6 +87,34 @@ std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& 
   return out;
 }
 
+int uniformBestClass(const std::vector<const core::BlockVolume*>& sensors, const Eigen::Vector3i& voxel) {
+  if (sensors.empty()) throw std::invalid_argument("uniformBestClass: no sensors");
+  const int K = sensors[0]->numLabels();
+  const Eigen::Vector3i block = core::blockOf(voxel);
+  const Eigen::Vector3i in = voxel - block * core::kBlockSide;
+  const int local = core::blockVoxelIndex(in.x(), in.y(), in.z());
+  float f[256] = {};  // the classes' costs; K ≤ 256 (labels are bytes)
+  int observers = 0;
+  for (const core::BlockVolume* s : sensors) {
+    const int32_t slot = s->index().find(block);
+    if (slot == core::BlockIndex::kAbsent) continue;
+    const core::VoxelBlock& b = s->block(slot);
+    const uint32_t n = b.count[local];
+    if (n == 0) continue;
+    ++observers;
+    if (!b.surface) continue;
+    // The float operations of BlockVolume::addMeanDataTerm and uniformDataTerm, in their order.
+    const float inv = 1.f / static_cast<float>(n);
+    for (int l = 0; l < K - 1; ++l) f[l] = std::fma(b.surface[core::VoxelBlock::classSum(local, l)], inv, f[l]);
+  }
+  if (observers > 1)
+    for (int l = 0; l < K - 1; ++l) f[l] /= static_cast<float>(observers);
+  int best = 0;
+  for (int l = 1; l < K - 1; ++l)
+    if (f[l] < f[best]) best = l;
+  return best;
+}
+
 std::vector<uint8_t> observedMask(const std::vector<const core::SemanticVolume*>& sensors) {
   checkCompatible(sensors, "observedMask");
   const int64_t n = sensors[0]->grid.numVoxels();

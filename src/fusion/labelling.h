@@ -25,6 +25,11 @@ std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& 
 void uniformDataTermSlices(const std::vector<const core::BlockVolume*>& sensors, const core::Grid& grid, int z0,
                            int nz, float* out);
 
+/// The class (free space left out) of lowest uniformDataTerm cost at lattice voxel `voxel` of
+/// the sensors' blocks, the first on ties — what that data term on any box holding the voxel
+/// gives there, bit for bit, without building it (class 0 where no sensor observed the voxel).
+int uniformBestClass(const std::vector<const core::BlockVolume*>& sensors, const Eigen::Vector3i& voxel);
+
 /// Per voxel, the weight-averaged TSDF of the sensors (weights summed); sensors share the grid.
 core::TsdfVolume weightedTsdf(const std::vector<const core::TsdfVolume*>& sensors);
 

@@ -365,10 +365,6 @@ core::TsdfVolume MultiSensorFuser::fusedTsdf(const core::Grid& box) const {
   return weightedTsdf(t);
 }
 
-std::pair<core::TsdfVolume, std::vector<float>> MultiSensorFuser::fusedBox(const core::Grid& box) const {
-  return {fusedTsdf(box), uniformDataTerm(blockPtrs(), box)};
-}
-
 std::vector<Eigen::Vector3i> MultiSensorFuser::surfaceChunks(int chunk_blocks) const {
   std::vector<Eigen::Vector3i> chunks;
   std::unordered_set<uint64_t> seen;

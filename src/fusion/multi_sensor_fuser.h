@@ -109,9 +109,8 @@ class MultiSensorFuser {
   std::vector<uint8_t> observed() const;
   /// Weight-averaged TSDF over all sensors.
   core::TsdfVolume fusedTsdf() const;
-  /// fusedTsdf() of any lattice box, and with standardDataTerm(), cut from the blocks (uncached).
+  /// fusedTsdf() of any lattice box, cut from the blocks (uncached).
   core::TsdfVolume fusedTsdf(const core::Grid& box) const;
-  std::pair<core::TsdfVolume, std::vector<float>> fusedBox(const core::Grid& box) const;
   /// Lower corners (lattice voxels) of the boxes of `chunk_blocks`³ blocks that hold a surface
   /// tier in some sensor, ordered z, y, x: where the fused TSDF has a zero level to mesh.
   std::vector<Eigen::Vector3i> surfaceChunks(int chunk_blocks) const;

@@ -30,7 +30,7 @@ core::TriangleMesh chunkedClassColouredTsdfSurface(const core::VoxelLattice& lat
   for (size_t c = 0; c < chunks.size(); ++c) {
     const core::Grid grid = lattice.box(chunks[c], (chunks[c].array() + side).matrix());
     const SurfaceChunk chunk = read(grid);
-    meshes[c] = classColouredTsdfSurface(chunk.tsdf, chunk.data_term, label_set, &edges[c]);
+    meshes[c] = classColouredTsdfSurface(chunk.tsdf, chunk.best_class, label_set, &edges[c]);
   }
 
   // Weld in chunk order. Only a vertex on a chunk face (a coordinate other than its edge's axis

@@ -13,10 +13,11 @@
 
 namespace semfuse::mesh {
 
-/// What a chunk of the scene holds: its fused TSDF and data term (numVoxels × K) on the box.
+/// What a chunk of the scene holds: its fused TSDF on the box, and each voxel's class of lowest
+/// data-term cost (by index in the box), asked only at the vertices' nearest voxels.
 struct SurfaceChunk {
   core::TsdfVolume tsdf;
-  std::vector<float> data_term;
+  std::function<int(int64_t voxel)> best_class;
 };
 /// Reads the lattice box `grid` of the scene (voxels outside what was fused: weight 0).
 using ChunkReader = std::function<SurfaceChunk(const core::Grid& grid)>;

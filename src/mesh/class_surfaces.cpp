@@ -70,6 +70,15 @@ core::TriangleMesh classColouredTsdfSurface(const core::TsdfVolume& tsdf,
                                             const std::vector<float>& data_term,
                                             const core::LabelSet& label_set,
                                             std::vector<int64_t>* edge_ids) {
+  const int K = label_set.numLabels();
+  return classColouredTsdfSurface(
+      tsdf, [&](int64_t voxel) { return bestClass(data_term, voxel, K); }, label_set, edge_ids);
+}
+
+core::TriangleMesh classColouredTsdfSurface(const core::TsdfVolume& tsdf,
+                                            const std::function<int(int64_t voxel)>& best_class,
+                                            const core::LabelSet& label_set,
+                                            std::vector<int64_t>* edge_ids) {
   const core::Grid& g = tsdf.grid;
   const int K = label_set.numLabels();
   std::vector<uint8_t> valid(tsdf.weight.size());
@@ -79,7 +88,7 @@ core::TriangleMesh classColouredTsdfSurface(const core::TsdfVolume& tsdf,
   for (size_t i = 0; i < surface.vertices.size(); ++i) {
     const Eigen::Vector3d c = g.worldToVoxel(surface.vertices[i].cast<double>());
     const Eigen::Vector3i n = c.array().round().cast<int>().max(0).min(g.dims.array() - 1);
-    surface.vertex_colors[i] = core::labelColor(bestClass(data_term, g.index(n.x(), n.y(), n.z()), K), K - 1);
+    surface.vertex_colors[i] = core::labelColor(best_class(g.index(n.x(), n.y(), n.z())), K - 1);
   }
   return surface;
 }

@@ -8,6 +8,7 @@
 #include "core/triangle_mesh.h"
 #include "core/tsdf_volume.h"
 
+#include <functional>
 #include <vector>
 
 namespace semfuse::mesh {
@@ -34,6 +35,12 @@ std::vector<ClassSurface> probabilityClassSurfaces(const std::vector<float>& pro
 /// `edge_ids` as in marchingCubes.
 core::TriangleMesh classColouredTsdfSurface(const core::TsdfVolume& tsdf,
                                             const std::vector<float>& data_term,
+                                            const core::LabelSet& label_set,
+                                            std::vector<int64_t>* edge_ids = nullptr);
+/// The same with the class of lowest cost given per voxel (index in the TSDF's grid) by
+/// `best_class`, asked only at the vertices' nearest voxels.
+core::TriangleMesh classColouredTsdfSurface(const core::TsdfVolume& tsdf,
+                                            const std::function<int(int64_t voxel)>& best_class,
                                             const core::LabelSet& label_set,
                                             std::vector<int64_t>* edge_ids = nullptr);
 
