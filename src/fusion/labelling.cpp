@@ -89,11 +89,13 @@ std::vector<float> uniformDataTerm(const std::vector<const core::BlockVolume*>& 
 
 int uniformBestClass(const std::vector<const core::BlockVolume*>& sensors, const Eigen::Vector3i& voxel) {
   if (sensors.empty()) throw std::invalid_argument("uniformBestClass: no sensors");
+  constexpr int kMaxLabels = 256;  // labels are bytes
   const int K = sensors[0]->numLabels();
+  if (K > kMaxLabels) throw std::invalid_argument("uniformBestClass: more than 256 labels");
   const Eigen::Vector3i block = core::blockOf(voxel);
   const Eigen::Vector3i in = voxel - block * core::kBlockSide;
   const int local = core::blockVoxelIndex(in.x(), in.y(), in.z());
-  float f[256] = {};  // the classes' costs; K ≤ 256 (labels are bytes)
+  float f[kMaxLabels] = {};  // the classes' costs
   int observers = 0;
   for (const core::BlockVolume* s : sensors) {
     const int32_t slot = s->index().find(block);

@@ -18,12 +18,9 @@ core::TriangleMesh fusedTsdfSurface(const fusion::MultiSensorFuser& fuser, const
   return mesh::chunkedClassColouredTsdfSurface(
       fuser.lattice(), fuser.surfaceChunks(kChunkBlocks), kChunkBlocks * core::kBlockSide,
       [&](const core::Grid& box) {
-        const Eigen::Vector3i lo = fuser.lattice().offsetOf(box), dims = box.dims;
-        return mesh::SurfaceChunk{fuser.fusedTsdf(box), [&sensors, lo, dims](int64_t v) {
-                                    const Eigen::Vector3i ijk(static_cast<int>(v % dims.x()),
-                                                              static_cast<int>((v / dims.x()) % dims.y()),
-                                                              static_cast<int>(v / (int64_t(dims.x()) * dims.y())));
-                                    return fusion::uniformBestClass(sensors, lo + ijk);
+        const Eigen::Vector3i lo = fuser.lattice().offsetOf(box);
+        return mesh::SurfaceChunk{fuser.fusedTsdf(box), [&sensors, lo, box](int64_t v) {
+                                    return fusion::uniformBestClass(sensors, lo + box.coords(v));
                                   }};
       },
       labels);
