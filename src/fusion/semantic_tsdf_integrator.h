@@ -61,7 +61,7 @@ struct FrameCulling {
 /// The blocks of a BlockVolume one frame may update (SemanticTsdfIntegrator::allocate).
 struct FrameBlocks {
   std::vector<int32_t> slots;  ///< every block to visit, allocated
-  /// Per slot: the block is in view and certainly in front of the band (free space, or depth
+  /// Per slot: the block is certainly in front of the band (free space, or depth
   /// missing), so integration reads only its voxels' pixels' validity, not their depth.
   std::vector<uint8_t> in_front;
   size_t first_new = 0;        ///< slots from here on were allocated for this frame

@@ -251,10 +251,11 @@ TEST(BlockFusion, CullingInAThreadOfItsOwnFindsTheSameBlocksInTheSameOrder) {
     EXPECT_EQ(from_frame.first_new, from_culling.first_new);
   }
   omp_set_num_threads(threads);
-  // Both kinds of block occur, and blocks the band reaches.
+  // Both kinds of block occur: those the band may reach, projected voxel by voxel, and those
+  // it cannot, in front of it — the image's edge cutting them or not.
   EXPECT_GT(band, 150u);
   EXPECT_GT(in_front, 40u);
-  EXPECT_GT(blocks, band + in_front);
+  EXPECT_EQ(blocks, band + in_front);
   const FrameCulling c = integrator.cull(frames[0], K, lattice, kLabels);
   core::BlockVolume other_labels(lattice, kLabels + 1, 0.04f, 0.5f);
   EXPECT_THROW(integrator.allocate(c, &other_labels), std::invalid_argument);

@@ -1,7 +1,10 @@
 // The two projections of a 4³ tile: projectFreeTile, which boxes in front of the band use, must
 // find exactly the free-space lanes projectTile finds there (the integrator relies on it for
 // updates bit for bit equal to projecting every voxel), pixel for pixel, at the image's edges,
-// in partial tiles and on depth with holes and out-of-range values.
+// in partial tiles and on depth with holes and out-of-range values; and the blocks the culling
+// sends that way, cut by the image's edge or not, hold no voxel the full projection puts in
+// the band.
+#include "fusion/internal/block_culling.h"
 #include "fusion/internal/depth_tiles.h"
 #include "fusion/internal/tile_projection.h"
 
@@ -9,7 +12,9 @@
 
 #include <Eigen/Geometry>
 
+#include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 
 namespace semfuse::fusion::internal {
@@ -73,6 +78,80 @@ TEST(TileProjection, FreeTilesAreTheFreeLanesOfAFullProjectionInFrontOfTheBand) 
   EXPECT_GT(empty, 400);
   EXPECT_GT(whole, 150);
   EXPECT_GT(partial, 400);
+}
+
+
+TEST(TileProjection, BlocksTheCullingPutsInFrontOfTheBandHoldNoBandVoxel) {
+  const int w = 160, h = 120;
+  core::PinholeIntrinsics K;
+  K.fx = K.fy = 120;
+  K.cx = 79.5;
+  K.cy = 59.5;
+  K.width = w;
+  K.height = h;
+  // A bumpy wall 2–3.5 m away with holes, so that blocks in front of it straddle depth edges.
+  core::DepthImage depth(w, h, 1, 0.f);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(-1.f, 1.f);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u)
+      depth(u, v) = (u * 7 + v * 13) % 10 == 0 ? 0.f : 2.75f + 0.5f * std::sin(0.11f * u) * std::cos(0.07f * v) + 0.2f * unit(rng);
+  const float min_depth = 0.1f, max_depth = 6.f, band = 0.04f;
+  const auto tiles = std::make_shared<const DepthTiles>(depth, min_depth, max_depth);
+  // 2 cm voxels around the camera, well beyond the view on every side.
+  const core::Grid grid = core::Grid::fromBounds({-2.0, -1.6, -0.3}, {2.0, 1.6, 3.6}, 0.02);
+  int64_t front_blocks = 0, cut_by_the_edge = 0, tiles_checked = 0;
+  for (int pose = 0; pose < 3; ++pose) {
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(0.15 * unit(rng), Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized()).toRotationMatrix();
+    const core::RigidTransform T_cw(R, Eigen::Vector3d(0.1 * unit(rng), 0.1 * unit(rng), 0.1 * unit(rng)));
+    const BlockCuller culler(grid, tiles, K, T_cw, band, min_depth, /*need_free=*/true);
+    ProjectionFrame f;
+    f.depth = depth.data();
+    f.width = w;
+    f.height = h;
+    f.fx = f.fy = 120.f;
+    f.cx = 79.5f;
+    f.cy = 59.5f;
+    f.min_depth = min_depth;
+    f.max_depth = max_depth;
+    f.band = band;
+    f.valid_bits = tiles->validBits();
+    f.R = R.cast<float>();
+    f.t = T_cw.translation().cast<float>();
+    const float vs = static_cast<float>(grid.voxel_size_m);
+    for (int64_t b = 0; b < culler.numBlocks(); ++b)
+      culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, BlockCuller::Update update) {
+        if (update != BlockCuller::Update::kFrontOfBand) return;
+        ++front_blocks;
+        bool all_inside = true;
+        for (int k = lo.z(); k < hi.z(); k += 4)
+          for (int j = lo.y(); j < hi.y(); j += 4)
+            for (int i = lo.x(); i < hi.x(); i += 4) {
+              const Eigen::Vector3i n(std::min(4, hi.x() - i), std::min(4, hi.y() - j), std::min(4, hi.z() - k));
+              const Eigen::Vector3f p0 = f.R * grid.voxelCenter(i, j, k).cast<float>() + f.t;
+              TileSamples full;
+              FreeTile front;
+              projectTile(f, p0, f.R.col(0) * vs, f.R.col(1) * vs, f.R.col(2) * vs, n, &full);
+              projectFreeTile(f, p0, f.R.col(0) * vs, f.R.col(1) * vs, f.R.col(2) * vs, n, &front);
+              ASSERT_EQ(full.band, 0u) << "block at " << lo.transpose() << ": a voxel in the band";
+              ASSERT_EQ(front.free, full.free) << "block at " << lo.transpose();
+              ++tiles_checked;
+            }
+        // Cut by the image's edge: a corner voxel projects outside it.
+        for (int c = 0; c < 8 && all_inside; ++c) {
+          const Eigen::Vector3i corner((c & 1) ? hi.x() - 1 : lo.x(), (c & 2) ? hi.y() - 1 : lo.y(),
+                                       (c & 4) ? hi.z() - 1 : lo.z());
+          const Eigen::Vector2d uv = K.project(T_cw * grid.voxelCenter(corner.x(), corner.y(), corner.z()));
+          all_inside = uv.x() + 0.5 >= 0 && uv.y() + 0.5 >= 0 && uv.x() + 0.5 < w && uv.y() + 0.5 < h;
+        }
+        cut_by_the_edge += !all_inside;
+      });
+  }
+  printf("%ld blocks in front of the band (%ld cut by the image's edge), %ld tiles\n", long(front_blocks),
+         long(cut_by_the_edge), long(tiles_checked));
+  EXPECT_GT(front_blocks, 2000);
+  EXPECT_GT(cut_by_the_edge, 300);
 }
 
 }  // namespace

@@ -82,10 +82,6 @@ BlockCuller::Reach BlockCuller::reach(const Eigen::Vector3i& lo, const Eigen::Ve
   Reach r;
   r.band = zmax >= dmin - slack && zmin <= dmax + slack;
   r.free = zmin < dmax - band_ + 1e-3;
-  // In view: the footprint (with its pixel of slack) lies inside the image, unclipped.
-  r.in_view = !behind && zmin >= min_depth_ + 1e-3 && std::floor(umin + 0.5) - 1 >= 0 &&
-              std::floor(umax + 0.5) + 1 <= w - 1 && std::floor(vmin + 0.5) - 1 >= 0 &&
-              std::floor(vmax + 0.5) + 1 <= h - 1;
   return r;
 }
 

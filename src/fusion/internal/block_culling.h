@@ -79,7 +79,7 @@ class BlockCuller {
   }
   /// How a box of that reach is updated (free space counts only with need_free).
   Update update(const Reach& r) const {
-    return need_free_ && !r.band && r.in_view ? Update::kFrontOfBand : Update::kProject;
+    return need_free_ && !r.band ? Update::kFrontOfBand : Update::kProject;
   }
 
   /// The frame's depth tiles.
