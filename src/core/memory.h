@@ -16,7 +16,8 @@ void checkAllocation(uint64_t bytes, const std::string& what);
 /// Keeps glibc from returning freed memory to the kernel (no mmap for large blocks, no trimming),
 /// so that the large volumes allocated and freed per stage reuse pages that are already mapped
 /// instead of page-faulting fresh ones (on this project's 2-core VM an allocating element-wise op
-/// on 4 MB costs ~10× more without it). Call once at start-up, before the first allocation.
+/// on 4 MB costs ~10× more without it), and has its heaps grow in large steps. Call once at
+/// start-up, before the first allocation.
 void keepFreedMemory();
 
 /// Settings that glibc and libgomp read only when a process starts, applied by re-executing the
