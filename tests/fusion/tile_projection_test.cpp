@@ -90,14 +90,20 @@ TEST(TileProjection, BlocksTheCullingPutsInFrontOfTheBandHoldNoBandVoxel) {
   K.width = w;
   K.height = h;
   // A bumpy wall 2–3.5 m away with holes, so that blocks in front of it straddle depth edges.
-  core::DepthImage depth(w, h, 1, 0.f);
+  core::Frame frame;
+  frame.depth_m = core::DepthImage(w, h, 1, 0.f);
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> unit(-1.f, 1.f);
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u)
-      depth(u, v) = (u * 7 + v * 13) % 10 == 0 ? 0.f : 2.75f + 0.5f * std::sin(0.11f * u) * std::cos(0.07f * v) + 0.2f * unit(rng);
-  const float min_depth = 0.1f, max_depth = 6.f, band = 0.04f;
-  const auto tiles = std::make_shared<const DepthTiles>(depth, min_depth, max_depth);
+      frame.depth_m(u, v) = (u * 7 + v * 13) % 10 == 0
+                                ? 0.f
+                                : 2.75f + 0.5f * std::sin(0.11f * u) * std::cos(0.07f * v) + 0.2f * unit(rng);
+  IntegratorOptions options;
+  options.band_voxels = 2;
+  options.min_depth_m = 0.1;
+  options.max_depth_m = 6;
+  const auto tiles = std::make_shared<const DepthTiles>(frame.depth_m, minDepth(options), maxDepth(options));
   // 2 cm voxels around the camera, well beyond the view on every side.
   const core::Grid grid = core::Grid::fromBounds({-2.0, -1.6, -0.3}, {2.0, 1.6, 3.6}, 0.02);
   int64_t front_blocks = 0, cut_by_the_edge = 0, tiles_checked = 0;
@@ -105,20 +111,10 @@ TEST(TileProjection, BlocksTheCullingPutsInFrontOfTheBandHoldNoBandVoxel) {
     const Eigen::Matrix3d R =
         Eigen::AngleAxisd(0.15 * unit(rng), Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized()).toRotationMatrix();
     const core::RigidTransform T_cw(R, Eigen::Vector3d(0.1 * unit(rng), 0.1 * unit(rng), 0.1 * unit(rng)));
-    const BlockCuller culler(grid, tiles, K, T_cw, band, min_depth, /*need_free=*/true);
-    ProjectionFrame f;
-    f.depth = depth.data();
-    f.width = w;
-    f.height = h;
-    f.fx = f.fy = 120.f;
-    f.cx = 79.5f;
-    f.cy = 59.5f;
-    f.min_depth = min_depth;
-    f.max_depth = max_depth;
-    f.band = band;
+    // The integrator's own projection of the frame and culling test.
+    ProjectionFrame f = projectionFrame(frame, K, T_cw, grid.voxel_size_m, options);
     f.valid_bits = tiles->validBits();
-    f.R = R.cast<float>();
-    f.t = T_cw.translation().cast<float>();
+    const BlockCuller culler(grid, tiles, K, T_cw, f.band, f.min_depth, /*need_free=*/true);
     const float vs = static_cast<float>(grid.voxel_size_m);
     for (int64_t b = 0; b < culler.numBlocks(); ++b)
       culler.visitBlock(b, [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, BlockCuller::Update update) {
