@@ -59,6 +59,7 @@ set(semfuse_modules "")
 function(semfuse_module name)
   cmake_parse_arguments(M "" "" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  list(FILTER srcs EXCLUDE REGEX "/src/${name}/plugin/")  # loaded at run time, built on their own
   add_library(semfuse_${name} SHARED ${srcs})
   add_library(semfuse::${name} ALIAS semfuse_${name})
   set_target_properties(semfuse_${name} PROPERTIES EXPORT_NAME ${name} VERSION ${PROJECT_VERSION}
@@ -71,11 +72,18 @@ endfunction()
 
 semfuse_module(core PUBLIC_DEPS Eigen3::Eigen OpenMP::OpenMP_CXX)
 semfuse_module(io PUBLIC_DEPS semfuse_core nlohmann_json::nlohmann_json
-               PRIVATE_DEPS ${OpenCV_LIBS} PkgConfig::LIBZIP PkgConfig::LIBDEFLATE PkgConfig::LIBISAL ZLIB::ZLIB
-                            tinyobjloader::tinyobjloader)
+               PRIVATE_DEPS opencv_core opencv_imgproc PkgConfig::LIBZIP PkgConfig::LIBDEFLATE PkgConfig::LIBISAL
+                            ZLIB::ZLIB tinyobjloader::tinyobjloader ${CMAKE_DL_LIBS})
+# OpenCV's image codecs, which io loads on first use (src/io/internal/opencv_codecs.h): beside the
+# libraries in the build tree and installed.
+add_library(semfuse_opencv_codecs MODULE src/io/plugin/opencv_codecs.cpp)
+target_include_directories(semfuse_opencv_codecs PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(semfuse_opencv_codecs PRIVATE opencv_core opencv_imgcodecs)
+set_target_properties(semfuse_opencv_codecs PROPERTIES CXX_VISIBILITY_PRESET hidden)
+add_dependencies(semfuse_io semfuse_opencv_codecs)
 semfuse_module(fusion PUBLIC_DEPS semfuse_core)
 semfuse_module(mesh PUBLIC_DEPS semfuse_core)
-semfuse_module(sim PUBLIC_DEPS semfuse_core PRIVATE_DEPS embree ${OpenCV_LIBS})
+semfuse_module(sim PUBLIC_DEPS semfuse_core PRIVATE_DEPS embree opencv_core opencv_imgproc opencv_calib3d)
 semfuse_module(eval PUBLIC_DEPS semfuse_core)
 semfuse_module(viz PUBLIC_DEPS semfuse_core)
 semfuse_module(nn PUBLIC_DEPS semfuse_core nlohmann_json::nlohmann_json
@@ -99,6 +107,7 @@ add_subdirectory(apps/semfuse)
 include(CMakePackageConfigHelpers)
 install(TARGETS ${semfuse_modules} EXPORT semfuseTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS semfuse_opencv_codecs LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS semfuse RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS semfuse-cli semfuse-cli-torchfree RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/semfuse)
 install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/semfuse FILES_MATCHING PATTERN "*.h")

@@ -19,6 +19,12 @@ test -f "$prefix/include/semfuse/fusion/multi_sensor_fuser.h"
 if ldd "$prefix/libexec/semfuse/semfuse-cli-torchfree" | grep -q libtorch; then
   echo "package: semfuse-cli-torchfree links LibTorch"; exit 1
 fi
+# OpenCV's image codecs are a plugin beside the libraries, loaded on first use (the consumer
+# below reads and writes a TIFF through it), not a dependency every program loads.
+test -f "$prefix/lib/libsemfuse_opencv_codecs.so"
+if ldd "$prefix/libexec/semfuse/semfuse-cli-torchfree" | grep -q libopencv_imgcodecs; then
+  echo "package: semfuse-cli-torchfree links OpenCV's image codecs"; exit 1
+fi
 cmake -S "$src/tests/package" -B "$work/consumer" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
 cmake --build "$work/consumer" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
 "$work/consumer/consumer" "$src/models/kinect.standard.pt"

@@ -73,9 +73,9 @@ void writeDepthPng(const std::string& path, const core::DepthImage& depth_m, dou
   if (depth_m.empty() || depth_m.channels() != 1)
     throw std::invalid_argument("writeDepthPng(" + path +
                                 "): expected a non-empty single-channel depth image");
-  cv::Mat m(depth_m.height(), depth_m.width(), CV_16UC1);
+  std::vector<uint16_t> values(depth_m.size());
   const float* in = depth_m.data();
-  uint16_t* out = m.ptr<uint16_t>();
+  uint16_t* out = values.data();
   for (size_t i = 0; i < depth_m.size(); ++i) {
     const double d = in[i];
     if (!std::isfinite(d) || d <= 0) {
@@ -87,7 +87,7 @@ void writeDepthPng(const std::string& path, const core::DepthImage& depth_m, dou
     const double v = std::round(d * scale);
     out[i] = static_cast<uint16_t>(std::min(v, 65534.0));
   }
-  internal::writePngMat(path, m);
+  internal::writePngFile(path, {values.data(), depth_m.width(), depth_m.height(), 1, 16});
 }
 
 core::ColorImage readColorImage(const std::string& path, int expected_width, int expected_height) {
@@ -132,24 +132,14 @@ void writePng(const std::string& path, const core::Image<uint8_t>& image) {
     throw std::invalid_argument("writePng(" + path +
                                 "): expected a non-empty 1- or 3-channel image, got " +
                                 std::to_string(image.channels()) + " channels");
-  const cv::Mat view(image.height(), image.width(), image.channels() == 1 ? CV_8UC1 : CV_8UC3,
-                     const_cast<uint8_t*>(image.data()));
-  if (image.channels() == 1) {
-    internal::writePngMat(path, view);
-    return;
-  }
-  cv::Mat bgr;
-  cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);
-  internal::writePngMat(path, bgr);
+  internal::writePngFile(path, {image.data(), image.width(), image.height(), image.channels(), 8});
 }
 
 void writeLabelPng(const std::string& path, const core::LabelImage& labels) {
   if (labels.empty() || labels.channels() != 1)
     throw std::invalid_argument("writeLabelPng(" + path +
                                 "): expected a non-empty single-channel label image");
-  const cv::Mat view(labels.height(), labels.width(), CV_16UC1,
-                     const_cast<uint16_t*>(labels.data()));
-  internal::writePngMat(path, view);
+  internal::writePngFile(path, {labels.data(), labels.width(), labels.height(), 1, 16});
 }
 
 core::GrayImage toGray(const core::ColorImage& rgb) {

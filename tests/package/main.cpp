@@ -1,10 +1,17 @@
-// Fuses a synthetic view of a wall with semfuse::fusion, meshes it with semfuse::mesh and
-// loads a checkpoint with semfuse::nn — without seeing LibTorch.
+// Fuses a synthetic view of a wall with semfuse::fusion, meshes it with semfuse::mesh, round-trips
+// its depth through a float TIFF (OpenCV's image codecs, which semfuse::io loads on first use from
+// the plugin installed beside it) and loads a checkpoint with semfuse::nn — without seeing
+// LibTorch or OpenCV.
 #include "fusion/multi_sensor_fuser.h"
+#include "io/image_io.h"
 #include "mesh/marching_cubes.h"
 #include "nn/reconstruction_model.h"
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
+#include <string>
 
 int main(int argc, char** argv) {
   using namespace semfuse;
@@ -20,6 +27,13 @@ int main(int argc, char** argv) {
   const core::TriangleMesh wall = mesh::marchingCubes(tsdf.tsdf, grid, 0.f, &valid);
   std::printf("triangles %zu\n", wall.triangles.size());
   if (wall.triangles.empty()) return 1;
+  const std::string tiff =
+      (std::filesystem::temp_directory_path() / ("semfuse_consumer_" + std::to_string(getpid()) + ".tiff")).string();
+  io::writeDepthFloat(tiff, frame.depth_m);
+  const core::DepthImage back = io::readDepthFloat(tiff, 64, 48);
+  std::filesystem::remove(tiff);
+  if (back.storage() != frame.depth_m.storage()) return 1;
+  std::printf("depth through TIFF: same\n");
   if (argc > 1) {
     const nn::ReconstructionModel model = nn::ReconstructionModel::load(argv[1]);
     std::printf("model parameters %lld\n", static_cast<long long>(model.numParameters()));

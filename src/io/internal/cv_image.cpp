@@ -4,13 +4,13 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/atomic_file.h"
 #include "io/internal/files.h"
 #include "io/internal/grey_png.h"
+#include "io/internal/opencv_codecs.h"
 
 namespace semfuse::io::internal {
 
@@ -64,7 +64,7 @@ cv::Mat decodeBytes(const std::vector<uint8_t>& bytes, const std::string& path, 
   cv::Mat m = decodeGreyPng(bytes.data(), bytes.size());
   if (!m.empty()) return m;
   try {
-    if (!bytes.empty()) m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+    if (!bytes.empty()) m = openCvCodecs(path).decode(bytes);
   } catch (const cv::Exception& e) {
     throw core::IoError(path, prefix + "cannot decode image: " + e.msg);
   }
@@ -122,26 +122,34 @@ core::ColorImage colorFromMat(const cv::Mat& m, const std::string& path) {
   return out;
 }
 
-void writePngMat(const std::string& path, const cv::Mat& m) { writeEncodedMat(path, m, ".png"); }
+namespace {
+
+void writeBytes(const std::string& path, const std::vector<uint8_t>& bytes) {
+  core::writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw core::IoError(path, "cannot open file for writing");
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) throw core::IoError(path, "write failed (disk full?)");
+  });
+}
+
+}  // namespace
+
+void writePngFile(const std::string& path, const PngPixels& pixels) { writeBytes(path, encodePng(pixels)); }
 
 void writeEncodedMat(const std::string& path, const cv::Mat& m, const std::string& extension) {
-  std::vector<uchar> buf;
+  std::vector<uint8_t> buf;
   // Encoding in memory keeps the temporary file's name free of the extension that
   // cv::imwrite would need to pick the format.
   bool ok = false;
   try {
-    ok = cv::imencode(extension, m, buf);
+    ok = openCvCodecs(path).encode(extension, m, &buf);
   } catch (const cv::Exception& e) {
     throw core::IoError(path, "cannot encode " + extension + ": " + e.msg);
   }
   if (!ok) throw core::IoError(path, "cannot encode " + extension);
-  core::writeAtomically(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw core::IoError(path, "cannot open file for writing");
-    out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
-    out.close();
-    if (!out) throw core::IoError(path, "write failed (disk full?)");
-  });
+  writeBytes(path, buf);
 }
 
 }  // namespace semfuse::io::internal

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "io/internal/png_encoder.h"
 
 namespace semfuse::io::internal {
 
@@ -39,9 +40,10 @@ core::DepthImage depthFromU16(const uint16_t* values, int width, int height, dou
 /// naming the actual format otherwise.
 core::ColorImage colorFromMat(const cv::Mat& m, const std::string& path);
 
-/// Encodes `m` as PNG and writes it atomically to `path`; throws core::IoError on failure.
-/// Encodes `m` in the format of `extension` (".png", ".tiff") and writes it atomically.
+/// Encodes `m` with OpenCV in the format of `extension` (".tiff") and writes it atomically to
+/// `path`; throws core::IoError on failure.
 void writeEncodedMat(const std::string& path, const cv::Mat& m, const std::string& extension);
-void writePngMat(const std::string& path, const cv::Mat& m);
+/// Encodes `pixels` as PNG (png_encoder.h) and writes them atomically to `path`.
+void writePngFile(const std::string& path, const PngPixels& pixels);
 
 }  // namespace semfuse::io::internal
