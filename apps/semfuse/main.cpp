@@ -35,8 +35,10 @@ void setInvocation(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   // `fuse` decodes frames on threads beside its OpenMP loops (core/memory.h says why it matters).
-  semfuse::core::applyStartupEnvironment(argv, /*passive_openmp_waits=*/argc > 1 && std::string(argv[1]) == "fuse");
-  semfuse::core::keepFreedMemory();
+  const std::string verb = argc > 1 ? argv[1] : "";
+  semfuse::core::applyStartupEnvironment(argv, /*passive_openmp_waits=*/verb == "fuse");
+  // The verbs that run a network keep glibc's per-thread arenas for LibTorch's threads.
+  semfuse::core::keepFreedMemory(/*one_arena=*/verb != "train" && verb != "reconstruct");
   semfuse::cli::setInvocation(argc, argv);
 
   CLI::App app{"semfuse " SEMFUSE_VERSION

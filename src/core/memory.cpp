@@ -21,9 +21,10 @@ uint64_t availableMemoryBytes() {
   return 0;
 }
 
-void keepFreedMemory() {
+void keepFreedMemory(bool one_arena) {
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  if (one_arena) mallopt(M_ARENA_MAX, 1);
   // Heaps grow 64 MB at a time (address space only: untouched pages cost nothing), so that
   // growing memory is met by huge pages (glibc.malloc.hugetlb) rather than a fault per 4 kB
   // page: `fuse` on 1000 frames 33 k → 4.6 k page faults, 3 % of its wall time.

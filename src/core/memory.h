@@ -16,9 +16,11 @@ void checkAllocation(uint64_t bytes, const std::string& what);
 /// Keeps glibc from returning freed memory to the kernel (no mmap for large blocks, no trimming),
 /// so that the large volumes allocated and freed per stage reuse pages that are already mapped
 /// instead of page-faulting fresh ones (on this project's 2-core VM an allocating element-wise op
-/// on 4 MB costs ~10× more without it), and has its heaps grow in large steps. Call once at
-/// start-up, before the first allocation.
-void keepFreedMemory();
+/// on 4 MB costs ~10× more without it), and has its heaps grow in large steps. `one_arena`: every
+/// thread allocates from the main heap rather than an arena of its own, so that memory a thread
+/// frees is what the next thread reuses (`fuse` decodes each frame in a new thread: −25 % peak
+/// memory, fewer fresh pages). Call once at start-up, before the first allocation and thread.
+void keepFreedMemory(bool one_arena = false);
 
 /// Settings that glibc and libgomp read only when a process starts, applied by re-executing the
 /// program once with them added to its environment. Call first thing in main(); returns normally
