@@ -1,5 +1,7 @@
 #include "io/internal/grey_png.h"
 
+#include "io/internal/png_format.h"
+
 #include <libdeflate.h>
 
 #if defined(__SSE2__)
@@ -16,14 +18,8 @@ namespace semfuse::io::internal {
 
 namespace {
 
-// The PNG specification (ISO/IEC 15948, W3C PNG 2nd edition): §5 datastream and chunk layout,
-// §11.2.2 IHDR, §9 filtering.
-constexpr uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+// The PNG specification: §11.2.2 IHDR, §9 filtering (png_format.h for the chunks).
 constexpr uint32_t kMaxSide = 1u << 15;  // far beyond any depth camera; keeps sizes small
-
-uint32_t bigEndian32(const uint8_t* p) {
-  return (uint32_t(p[0]) << 24) | (uint32_t(p[1]) << 16) | (uint32_t(p[2]) << 8) | uint32_t(p[3]);
-}
 
 struct DecompressorDeleter {
   void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
@@ -96,22 +92,22 @@ bool unfilterRow(int filter, uint8_t* row, const uint8_t* prev, size_t n, size_t
 }  // namespace
 
 cv::Mat decodeGreyPng(const uint8_t* data, size_t size) {
-  if (size < 8 + 25 || std::memcmp(data, kSignature, 8) != 0) return {};
+  if (size < 8 + 25 || std::memcmp(data, kPngSignature, 8) != 0) return {};
   uint32_t width = 0, height = 0;
   int bit_depth = 0;
   std::vector<uint8_t> compressed;
   bool header = false, end = false;
   for (size_t at = 8; at + 12 <= size && !end;) {
-    const uint32_t length = bigEndian32(data + at);
+    const uint32_t length = readBigEndian32(data + at);
     if (length > size - at - 12) return {};  // truncated
     const uint8_t* type = data + at + 4;
     const uint8_t* body = data + at + 8;
     const bool critical = (type[0] & 0x20) == 0;
-    if (critical && bigEndian32(body + length) != uint32_t(libdeflate_crc32(0, type, length + 4))) return {};
+    if (critical && readBigEndian32(body + length) != chunkCrc(type, length)) return {};
     if (std::memcmp(type, "IHDR", 4) == 0) {
       if (header || length != 13) return {};
-      width = bigEndian32(body);
-      height = bigEndian32(body + 4);
+      width = readBigEndian32(body);
+      height = readBigEndian32(body + 4);
       bit_depth = body[8];
       // Grey (colour type 0), deflate, adaptive filtering, not interlaced.
       if (body[9] != 0 || body[10] != 0 || body[11] != 0 || body[12] != 0) return {};

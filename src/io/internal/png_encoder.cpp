@@ -1,5 +1,7 @@
 #include "io/internal/png_encoder.h"
 
+#include "io/internal/png_format.h"
+
 #include <libdeflate.h>
 
 #include <algorithm>
@@ -13,33 +15,21 @@ namespace semfuse::io::internal {
 
 namespace {
 
-// The PNG specification (ISO/IEC 15948, W3C PNG 2nd edition): §5 datastream and chunk layout,
-// §11.2.2 IHDR, §9 filtering, §12.8 the filter heuristic.
-constexpr uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+// The PNG specification: §11.2.2 IHDR, §9 filtering, §12.8 the filter heuristic (png_format.h
+// for the chunks).
 enum Filter : uint8_t { kNone = 0, kSub = 1, kUp = 2 };  // the filter types it chooses from
 // libdeflate's level 2: about the speed of OpenCV's PNG writer (zlib level 1, RLE), with the
-// simulator's depth and label frames 19 % and 50 % smaller (docs/benchmarks.md).
+// simulator's depth and label frames 19 % and 47 % smaller (docs/benchmarks.md).
 constexpr int kCompressionLevel = 2;
 
-void putBigEndian32(uint32_t v, uint8_t* p) {
-  p[0] = uint8_t(v >> 24);
-  p[1] = uint8_t(v >> 16);
-  p[2] = uint8_t(v >> 8);
-  p[3] = uint8_t(v);
-}
-
 void appendChunk(const char type[4], const uint8_t* data, size_t size, std::vector<uint8_t>* out) {
-  uint8_t header[8];
-  putBigEndian32(static_cast<uint32_t>(size), header);
-  std::memcpy(header + 4, type, 4);
-  out->insert(out->end(), header, header + 8);
-  out->insert(out->end(), data, data + size);
-  uint32_t checksum = static_cast<uint32_t>(libdeflate_crc32(0, type, 4));
-  // Not for an empty chunk: libdeflate_crc32 given a null buffer returns the initial value.
-  if (size > 0) checksum = static_cast<uint32_t>(libdeflate_crc32(checksum, data, size));
-  uint8_t crc[4];
-  putBigEndian32(checksum, crc);
-  out->insert(out->end(), crc, crc + 4);
+  const size_t start = out->size();
+  out->resize(start + 8 + size + 4);
+  uint8_t* chunk = out->data() + start;
+  writeBigEndian32(static_cast<uint32_t>(size), chunk);
+  std::memcpy(chunk + 4, type, 4);
+  if (size > 0) std::memcpy(chunk + 8, data, size);
+  writeBigEndian32(chunkCrc(chunk + 4, size), chunk + 8 + size);
 }
 
 /// The predictor of `filter` from the bytes left (a) and above (b) of a byte.
@@ -128,11 +118,11 @@ std::vector<uint8_t> encodePng(const PngPixels& p) {
   const size_t idat_size = libdeflate_zlib_compress(compressor, raw.get(), raw_size, idat.get(), bound);
   if (idat_size == 0) throw std::runtime_error("encodePng: deflate failed");
 
-  std::vector<uint8_t> png(kSignature, kSignature + sizeof kSignature);
+  std::vector<uint8_t> png(kPngSignature, kPngSignature + sizeof kPngSignature);
   png.reserve(png.size() + 25 + idat_size + 12 + 12);
   uint8_t ihdr[13];
-  putBigEndian32(static_cast<uint32_t>(p.width), ihdr);
-  putBigEndian32(static_cast<uint32_t>(p.height), ihdr + 4);
+  writeBigEndian32(static_cast<uint32_t>(p.width), ihdr);
+  writeBigEndian32(static_cast<uint32_t>(p.height), ihdr + 4);
   ihdr[8] = static_cast<uint8_t>(p.bits);
   ihdr[9] = p.channels == 1 ? 0 : 2;  // colour type: greyscale, truecolour
   ihdr[10] = ihdr[11] = ihdr[12] = 0;  // deflate, adaptive filtering, not interlaced
