@@ -17,9 +17,10 @@ void checkAllocation(uint64_t bytes, const std::string& what);
 /// so that the large volumes allocated and freed per stage reuse pages that are already mapped
 /// instead of page-faulting fresh ones (on this project's 2-core VM an allocating element-wise op
 /// on 4 MB costs ~10× more without it), and has its heaps grow in large steps. `one_arena`: every
-/// thread allocates from the main heap rather than an arena of its own, so that memory a thread
-/// frees is what the next thread reuses (`fuse` decodes each frame in a new thread: −25 % peak
-/// memory, fewer fresh pages). Call once at start-up, before the first allocation and thread.
+/// thread allocates from the main heap rather than an arena of its own, so that memory one
+/// thread frees is what another reuses (`fuse` decodes frames on one thread and frees them on
+/// another: peak memory 0.28 → 0.23 GiB on 1000 frames, fewer fresh pages). Call once at
+/// start-up, before the first allocation and thread.
 void keepFreedMemory(bool one_arena = false);
 
 /// Settings that glibc and libgomp read only when a process starts, applied by re-executing the

@@ -1,6 +1,7 @@
 #include "fusion/multi_sensor_fuser.h"
 
 #include "core/memory.h"
+#include "core/worker_pool.h"
 #include "fusion/labelling.h"
 
 #include <omp.h>
@@ -83,7 +84,10 @@ IntegrationStats MultiSensorFuser::integrateFrames(size_t sensor_index, const st
   const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
   // Frames not culled yet are culled here: one frame per thread when there are several (a
   // parallel region per frame spent its time starting and joining), each frame's error kept
-  // for its turn, so that a batch fails as frame-by-frame allocation would.
+  // for its turn, so that a batch fails as frame-by-frame allocation would. None left (the
+  // stream culls beside decoding): no parallel region at all, since even an empty one waits for
+  // the sleeping workers to be scheduled, on cores the decoding threads hold (1000 frames:
+  // 0.6 s of the integration's 2.9 s).
   std::vector<FrameCulling> own(frames.size() - std::min(frames.size(), culled.size()));
   std::vector<std::exception_ptr> failed(own.size());
   const auto cullOwn = [&](size_t i, bool parallel) {
@@ -95,7 +99,7 @@ IntegrationStats MultiSensorFuser::integrateFrames(size_t sensor_index, const st
   };
   if (own.size() == 1) {
     cullOwn(0, /*parallel=*/true);
-  } else {
+  } else if (!own.empty()) {
 #pragma omp parallel for schedule(dynamic, 1)
     for (int64_t i = 0; i < static_cast<int64_t>(own.size()); ++i) cullOwn(size_t(i), /*parallel=*/false);
   }
@@ -132,13 +136,14 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   if (frame_step < 1) throw std::invalid_argument("integrateStream: the frame step must be at least 1");
   end = std::min(end, stream.size());
   const size_t used = first < end ? (end - first + frame_step - 1) / frame_step : 0;
-  // Frames are integrated kFrameBatch at a time (block by block, SemanticTsdfIntegrator), and
-  // the next batch and one frame more decoded meanwhile, each in a thread of its own, and only
-  // what fusion reads. At most that many frames are held, so memory stays bounded for any
-  // sequence length. More decoding threads in flight (a core's worth more, or a batch more)
-  // only took the cores from the integration: 2 % and 4 % slower on the 1000-frame sequence; a
-  // pool of persistent decoders instead of a thread per frame, 10 % slower (docs/benchmarks.md).
-  const size_t ahead = kFrameBatch + 1;
+  // Frames are integrated kFrameBatch at a time (block by block, SemanticTsdfIntegrator) while
+  // the frames after them are decoded, and only what fusion reads, by a decoder per two cores
+  // (kFramesAhead queued): at most that many frames are held, so memory stays bounded for any
+  // sequence length. On two cores one decoder with a deep queue kept both cores busier than a
+  // thread per frame with kFrameBatch + 1 ahead: it fills the integration's gaps (its serial
+  // steps, its threads' waits) without taking both cores from it, and no thread is started per
+  // frame (1000 frames: 3.26 → 3.10–3.13 s; docs/benchmarks.md).
+  const int decoders = std::max(1, omp_get_max_threads() / 2);
   // Each frame is culled beside its decoding too (it depends on the frame and the lattice
   // alone): on the integration's serial path, with a parallel region per frame, the culling
   // was a third of the integration's wall time and left cores idle.
@@ -149,11 +154,14 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   };
   const core::PinholeIntrinsics& intrinsics = stream.info().intrinsics;
   const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
+  core::WorkerPool pool(decoders);
+  // After the pool: destroyed first, so that the pool drops the frames not started yet when a
+  // frame fails.
   std::deque<std::future<Loaded>> next;
   size_t launched = 0;
   const auto launch = [&] {
-    while (launched < used && next.size() < ahead) {
-      next.push_back(std::async(std::launch::async, [this, &stream, &intrinsics, crop, parts, i = first + launched * frame_step] {
+    while (launched < used && next.size() < kFramesAhead) {
+      next.push_back(pool.submit([this, &stream, &intrinsics, crop, parts, i = first + launched * frame_step] {
         Loaded l{stream.load(i, parts), {}};
         l.culling = integrator_.cull(l.frame, intrinsics, lattice_, num_labels_, crop, /*parallel=*/false);
         return l;

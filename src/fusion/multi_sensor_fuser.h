@@ -52,6 +52,9 @@ class MultiSensorFuser {
                              const core::PinholeIntrinsics& intrinsics, double stereo_baseline_m = 0);
   /// The frames integrateStream integrates at once.
   static constexpr size_t kFrameBatch = 4;
+  /// The frames integrateStream decodes ahead of the batch it integrates (with the batch, the
+  /// most it holds at once).
+  static constexpr size_t kFramesAhead = 3 * kFrameBatch + 1;
   /// Loads and integrates frames first, first + k, first + 2k, … before `end` of `stream`
   /// (k = frame_step ≥ 1; end clamped to the stream's size); `progress(done, total)` after each
   /// frame, total = the frames used.
