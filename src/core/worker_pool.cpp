@@ -28,6 +28,18 @@ size_t WorkerPool::cancelQueued() {
   return dropped.size();  // destroyed outside the lock: a dropped task breaks its promise
 }
 
+bool WorkerPool::runQueuedJob() {
+  std::function<void()> job;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (queue_.empty()) return false;
+    job = std::move(queue_.front());
+    queue_.pop_front();
+  }
+  job();
+  return true;
+}
+
 void WorkerPool::enqueue(std::function<void()> job) {
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -36,6 +36,10 @@ class WorkerPool {
     return result;
   }
 
+  /// Runs the oldest job no thread has started, in the calling thread, and returns true; false
+  /// when there is none. For a thread that would otherwise wait for a job's result.
+  bool runQueuedJob();
+
   /// Drops the jobs no thread has started (their futures report std::future_errc::broken_promise)
   /// and returns their number.
   size_t cancelQueued();

@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <exception>
@@ -173,6 +174,11 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   for (size_t n = 0; n < used;) {
     std::vector<Loaded> batch;
     while (batch.size() < kFrameBatch && n + batch.size() < used) {
+      // Rather than wait for the decoder (the integration's threads are idle until this frame
+      // is there), decode the frames queued behind it: one decoder ran behind the integration
+      // at times and left a core idle (1000 frames: 2.99 → 2.88 s).
+      while (next.front().wait_for(std::chrono::seconds(0)) != std::future_status::ready && pool.runQueuedJob()) {
+      }
       batch.push_back(next.front().get());
       next.pop_front();
       launch();

@@ -45,6 +45,32 @@ TEST(WorkerPool, AJobsExceptionReachesItsFutureAndTheOthersStillRun) {
   EXPECT_EQ(good.get(), "frame 8");
 }
 
+TEST(WorkerPool, AWaitingThreadRunsTheQueuedJobsItselfOldestFirst) {
+  std::promise<void> started, release;
+  WorkerPool pool(1);
+  auto blocker = pool.submit([&, released = release.get_future()] {
+    started.set_value();
+    released.wait();
+  });
+  started.get_future().wait();  // the only thread is inside the first job
+  std::vector<std::future<std::thread::id>> queued;
+  std::vector<int> order;  // written only by this thread, as it runs them
+  for (int i = 0; i < 3; ++i)
+    queued.push_back(pool.submit([&order, i] {
+      order.push_back(i);
+      return std::this_thread::get_id();
+    }));
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(pool.runQueuedJob());
+  EXPECT_FALSE(pool.runQueuedJob());
+  EXPECT_EQ(order, (std::vector<int>{0, 1, 2}));
+  for (auto& q : queued) {
+    ASSERT_EQ(q.wait_for(std::chrono::seconds(0)), std::future_status::ready);
+    EXPECT_EQ(q.get(), std::this_thread::get_id());
+  }
+  release.set_value();
+  blocker.get();
+}
+
 TEST(WorkerPool, CancellingDropsTheJobsNotStartedAndBreaksTheirPromises) {
   std::atomic<int> ran{0};
   std::promise<void> release;
