@@ -16,8 +16,17 @@ namespace semfuse::core {
 constexpr int kBlockSide = 8;
 constexpr int kBlockVoxels = kBlockSide * kBlockSide * kBlockSide;
 
-/// Index of voxel (x, y, z) ∈ [0, 8)³ inside its block, x fastest (as dense grids).
-inline int blockVoxelIndex(int x, int y, int z) { return x + kBlockSide * (y + kBlockSide * z); }
+/// The side of a block's tiles: the 4³ voxels the integration projects together.
+constexpr int kBlockTileSide = 4;
+constexpr int kBlockTileVoxels = kBlockTileSide * kBlockTileSide * kBlockTileSide;
+
+/// Index of voxel (x, y, z) ∈ [0, 8)³ inside its block: tile by tile (the eight 4³ tiles x
+/// fastest, then y, then z), and inside a tile x fastest, then y, then z. A tile's 64 voxels
+/// are contiguous, so that the integration updates them as whole vectors.
+inline int blockVoxelIndex(int x, int y, int z) {
+  const int tile = (x >> 2) + 2 * ((y >> 2) + 2 * (z >> 2));
+  return kBlockTileVoxels * tile + (x & 3) + kBlockTileSide * ((y & 3) + kBlockTileSide * (z & 3));
+}
 
 /// The block holding lattice voxel v (floor division, negative coordinates included).
 inline Eigen::Vector3i blockOf(const Eigen::Vector3i& v) {

@@ -33,6 +33,8 @@ struct DenseLayout {
   static constexpr bool kAttachesSurface = false;
   /// A box's last tile in x may end inside a storage row (grid sizes that are not multiples of 4).
   static constexpr bool kCutRows = true;
+  /// A tile's voxels lie in rows of four, `TileIndex::row` apart.
+  static constexpr bool kContiguousTiles = false;
   const core::Grid* grid;
   float* data_term;  // null for plain TSDF
   uint32_t* count;
@@ -67,6 +69,8 @@ struct BlockLayout {
   static constexpr bool kAttachesSurface = true;
   /// A block's rows are whole tiles, all of them this thread's (a crop only leaves lanes out).
   static constexpr bool kCutRows = false;
+  /// A tile's 64 voxels are contiguous, lane l at TileIndex::first + l (core::blockVoxelIndex).
+  static constexpr bool kContiguousTiles = true;
   const core::VoxelLattice* lattice;
   Eigen::Vector3i first;  // lattice voxel of the block's local (0, 0, 0)
   // The surface tier: null until the block has one.
@@ -210,6 +214,51 @@ inline void attachSurface(BlockLayout* vol, const BandOptions& o) {
   t.pending = 0;
 }
 
+/// The update of a block's tile (Layout::kContiguousTiles) as whole vectors over its 64
+/// contiguous voxels: each voxel with an observation counted (kSemantic); in the band, the TSDF
+/// takes its signed distance into its average and the band observation is counted; free space
+/// is carved (the truncated +δ, with kSemantic and kTsdf: plain TSDF fusion records none), or
+/// remembered while the block has no surface tier (SurfaceTarget). The same arithmetic as the
+/// per-lane and per-row updates (DenseLayout) — only all lanes at once, the unobserved ones
+/// left as they were: the lane loops spent their time on bit scans, index arithmetic and one
+/// division per band voxel. `Tile` is TileSamples or FreeTile (no band lanes, no depth).
+template <bool kSemantic, bool kTsdf, typename Tile>
+inline void updateBlockTile(const BlockLayout& vol, const BandOptions& o, const internal::TileIndex& at, const Tile& t) {
+  constexpr int kLanes = internal::TileSamples::kLanes;
+  constexpr bool kHasBand = std::is_same_v<Tile, internal::TileSamples>;
+  if constexpr (kSemantic) {
+    uint32_t* count = vol.count + at.first;
+#pragma omp simd
+    for (int l = 0; l < kLanes; ++l) count[l] += t.kind[l] != 0;
+  }
+  if (!vol.tsdf) {  // no surface tier: no band lane (it would have been attached)
+    if constexpr (kSemantic && kTsdf) if (o.carve && t.free) carveFree(vol, o, at, t.free);
+    return;
+  }
+  // Bit 0 of a lane's kind: band; bit 1: free, carved when carving.
+  const uint8_t averaged_kinds = kSemantic && kTsdf && o.carve ? 3 : 1;
+  if (!kHasBand && averaged_kinds == 1) return;
+  float* tsdf = vol.tsdf + at.first;
+  float* weight = vol.weight + at.first;
+  float* band = vol.band + at.first;
+  const float truncated = o.band;
+#pragma omp simd
+  for (int l = 0; l < kLanes; ++l) {
+    const uint8_t kind = t.kind[l];
+    const bool in_band = kind & 1;
+    if constexpr (kTsdf) {
+      const bool averaged = (kind & averaged_kinds) != 0;
+      const float w = weight[l];
+      float observed = truncated;
+      if constexpr (kHasBand) observed = in_band ? t.sd[l] : truncated;
+      const float mean = std::fma(tsdf[l], w, observed) / (w + 1.f);
+      tsdf[l] = averaged ? mean : tsdf[l];
+      weight[l] = averaged ? w + 1.f : w;
+    }
+    if constexpr (kHasBand) band[l] += in_band ? 1.f : 0.f;
+  }
+}
+
 /// The free-space observation for the lanes `free` of the tile at `at` (carved into the TSDF
 /// where there is one); returns their number. The lanes `band` (updated by the caller) are
 /// counted in the same pass.
@@ -237,19 +286,26 @@ int64_t integrateBox(const Layout& layout, const FrameView& f, const BandOptions
   internal::forEachTile(vol, f.camera, lo, hi, [&](const internal::TileIndex& at, const internal::TileSamples& t) {
     if constexpr (Layout::kAttachesSurface)
       if (t.band && !vol.tsdf) attachSurface(&vol, o);
-    for (uint64_t m = t.band; m; m &= m - 1) {
+    if constexpr (Layout::kContiguousTiles) {
+      updateBlockTile<kSemantic, kTsdf>(vol, o, at, t);  // all but the class sums
+    } else {
+      for (uint64_t m = t.band; m; m &= m - 1) {
+        const int lane = __builtin_ctzll(m);
+        const int64_t idx = at(lane);
+        if constexpr (kTsdf) {
+          const float w = vol.weight[idx];
+          vol.tsdf[idx] = std::fma(vol.tsdf[idx], w, t.sd[lane]) / (w + 1.f);
+          vol.weight[idx] = w + 1.f;
+        }
+        if constexpr (!Layout::kStoresFree) vol.band[idx] += 1.f;
+      }
+    }
+    for (uint64_t m = kSemantic ? t.band : 0; m; m &= m - 1) {
       const int lane = __builtin_ctzll(m);
       const int64_t idx = at(lane);
-      const float sd = t.sd[lane];
-      if constexpr (kTsdf) {
-        const float w = vol.weight[idx];
-        vol.tsdf[idx] = (vol.tsdf[idx] * w + sd) / (w + 1.f);
-        vol.weight[idx] = w + 1.f;
-      }
-      if constexpr (!Layout::kStoresFree) vol.band[idx] += 1.f;
       if constexpr (kSemantic) {
         float* fv = vol.data_term;
-        const float s = sd * o.inv_band;
+        const float s = t.sd[lane] * o.inv_band;
         const int pix = t.pix[lane];
         if constexpr (kSource == LabelSource::kOneHot) {
           const uint16_t l = f.labels[pix];
@@ -268,7 +324,8 @@ int64_t integrateBox(const Layout& layout, const FrameView& f, const BandOptions
     }
     updated += __builtin_popcountll(t.band);
     if constexpr (kSemantic) {  // plain TSDF: free space is not recorded
-      updated += integrateFreeLanes<kTsdf>(vol, o, at, t.free, t.band);
+      if constexpr (Layout::kContiguousTiles) updated += __builtin_popcountll(t.free);  // counted, carved above
+      else updated += integrateFreeLanes<kTsdf>(vol, o, at, t.free, t.band);
     }
   });
   return updated;
@@ -283,7 +340,12 @@ int64_t integrateFrontBox(const Layout& vol, const FrameView& f, const BandOptio
   int64_t updated = 0;
   internal::forEachTile<internal::FreeTile>(vol, f.camera, lo, hi,
                                             [&](const internal::TileIndex& at, const internal::FreeTile& t) {
-                                              updated += integrateFreeLanes<true>(vol, o, at, t.free);
+                                              if constexpr (Layout::kContiguousTiles) {
+                                                updateBlockTile<true, true>(vol, o, at, t);
+                                                updated += __builtin_popcountll(t.free);
+                                              } else {
+                                                updated += integrateFreeLanes<true>(vol, o, at, t.free);
+                                              }
                                             });
   return updated;
 }

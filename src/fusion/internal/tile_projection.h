@@ -68,6 +68,8 @@ struct TileSamples {
   static constexpr int kLanes = kSide * kSide * kSide;
   uint64_t band = 0;  ///< lanes with |D − z| ≤ δ
   uint64_t free = 0;  ///< lanes with D − z > δ: free space in front of the surface
+  /// The same per lane, a byte each (bit 0: band, bit 1: free), for whole-vector updates.
+  alignas(64) uint8_t kind[kLanes];
   // Valid for the lanes in `band` or `free`:
   alignas(64) float z[kLanes];      ///< the voxel's depth in the camera
   alignas(64) float depth[kLanes];  ///< D, the measured depth at its pixel
@@ -148,17 +150,16 @@ inline uint64_t laneMask(const uint8_t* flags, int bit) {
   });
 #pragma omp simd
   for (int l = 0; l < TileSamples::kLanes; ++l) t->depth[l] = depth[t->pix[l]];
-  alignas(64) uint8_t kind[TileSamples::kLanes];  // bit 0: band, bit 1: free
 #pragma omp simd
   for (int l = 0; l < TileSamples::kLanes; ++l) {
     const float D = t->depth[l];
     const float sd = D - t->z[l];
     const bool updated = in_image[l] & (D >= min_depth) & (D <= max_depth) & (sd >= -band);
     t->sd[l] = sd;
-    kind[l] = static_cast<uint8_t>(updated ? (sd <= band ? 1 : 2) : 0);
+    t->kind[l] = static_cast<uint8_t>(updated ? (sd <= band ? 1 : 2) : 0);
   }
-  t->band = laneMask(kind, 0);
-  t->free = laneMask(kind, 1);
+  t->band = laneMask(t->kind, 0);
+  t->free = laneMask(t->kind, 1);
 }
 
 /// A tile of a box in front of the band (BlockCuller::Update::kFrontOfBand): every voxel whose
@@ -166,6 +167,8 @@ inline uint64_t laneMask(const uint8_t* flags, int bit) {
 struct FreeTile {
   uint64_t band = 0;  ///< always empty
   uint64_t free = 0;  ///< lanes in the image on valid depth
+  /// As TileSamples::kind: 2 (free) or 0 per lane.
+  alignas(64) uint8_t kind[TileSamples::kLanes];
 };
 
 /// The free lanes of such a tile: the same pixels as projectTile, validity from the frame's bit
@@ -180,11 +183,10 @@ inline void projectFreeTile(const ProjectionFrame& f, const Eigen::Vector3f& p0,
     pix[l] = p;
     in_image[l] = inside;
   });
-  alignas(64) uint8_t free[TileSamples::kLanes];
 #pragma omp simd
   for (int l = 0; l < TileSamples::kLanes; ++l)
-    free[l] = static_cast<uint8_t>(in_image[l] & (valid[pix[l] >> 5] >> (pix[l] & 31)));
-  t->free = laneMask(free, 0);
+    t->kind[l] = static_cast<uint8_t>((in_image[l] & (valid[pix[l] >> 5] >> (pix[l] & 31))) << 1);
+  t->free = laneMask(t->kind, 1);
 }
 
 /// Where a tile's lanes are stored: the layout's index of lane v.
