@@ -98,7 +98,9 @@ void expectSameBlocks(const core::BlockVolume& a, const core::BlockVolume& b, co
   EXPECT_EQ(a.semantic(box).data_term, b.semantic(box).data_term);
   EXPECT_EQ(a.tsdf(box).tsdf, b.tsdf(box).tsdf);
   EXPECT_EQ(a.tsdf(box).weight, b.tsdf(box).weight);
-  if (a.hasFeatures()) EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+  if (a.hasFeatures()) {
+    EXPECT_EQ(a.features(box).sum, b.features(box).sum);
+  }
 }
 
 TEST(BlockFusion, CroppedToAGridEqualsDenseFusionOnIt) {

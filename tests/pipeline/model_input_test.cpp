@@ -132,7 +132,9 @@ TEST(FuseModelInputTiles, TilesCutFromTheBlocksEqualTheDenseInput) {
   for (int z = -8; z < d.z(); z += 3)
     for (int x = -8; x < d.x(); x += 3) {
       const Eigen::Vector3i blo(x, 0, z), bhi(x + 3, d.y(), z + 3);
-      if (reference.observedIn(blo, bhi)) EXPECT_TRUE(tiles->observedIn(blo, bhi)) << x << " " << z;
+      if (reference.observedIn(blo, bhi)) {
+        EXPECT_TRUE(tiles->observedIn(blo, bhi)) << x << " " << z;
+      }
     }
   EXPECT_FALSE(tiles->observedIn({-40, -40, -40}, {-20, -20, -20}));
   EXPECT_TRUE(tiles->observedIn(Eigen::Vector3i::Zero(), d));
