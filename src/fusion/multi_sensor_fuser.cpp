@@ -156,8 +156,8 @@ void MultiSensorFuser::integrateStream(size_t sensor_index, const core::SensorSt
   const core::PinholeIntrinsics& intrinsics = stream.info().intrinsics;
   const VoxelBox* crop = crop_ ? &*crop_ : nullptr;
   core::WorkerPool pool(decoders);
-  // After the pool: destroyed first, so that the pool drops the frames not started yet when a
-  // frame fails.
+  // Declared after the pool, so destroyed before it (these futures do not wait): when a frame
+  // fails, the pool then drops the frames not started and waits only for the one decoding.
   std::deque<std::future<Loaded>> next;
   size_t launched = 0;
   const auto launch = [&] {

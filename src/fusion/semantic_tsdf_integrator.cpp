@@ -300,10 +300,10 @@ int64_t integrateBox(const Layout& layout, const FrameView& f, const BandOptions
         if constexpr (!Layout::kStoresFree) vol.band[idx] += 1.f;
       }
     }
-    for (uint64_t m = kSemantic ? t.band : 0; m; m &= m - 1) {
-      const int lane = __builtin_ctzll(m);
-      const int64_t idx = at(lane);
-      if constexpr (kSemantic) {
+    if constexpr (kSemantic) {  // the class sums, band voxel by band voxel
+      for (uint64_t m = t.band; m; m &= m - 1) {
+        const int lane = __builtin_ctzll(m);
+        const int64_t idx = at(lane);
         float* fv = vol.data_term;
         const float s = t.sd[lane] * o.inv_band;
         const int pix = t.pix[lane];

@@ -7,6 +7,7 @@
 #include "core/camera.h"
 #include "core/frame.h"
 #include "core/pose.h"
+#include "core/voxel_blocks.h"
 #include "fusion/internal/lane_bits.h"
 #include "fusion/semantic_tsdf_integrator.h"
 
@@ -64,7 +65,9 @@ inline ProjectionFrame projectionFrame(const core::Frame& frame, const core::Pin
 
 /// One 4³ tile of a box, projected. Lane v is voxel (v & 3, (v >> 2) & 3, v >> 4) of the tile.
 struct TileSamples {
-  static constexpr int kSide = 4;
+  /// A block tile: the voxels a block stores contiguously (core::blockVoxelIndex), which its
+  /// whole-vector updates rely on.
+  static constexpr int kSide = core::kBlockTileSide;
   static constexpr int kLanes = kSide * kSide * kSide;
   uint64_t band = 0;  ///< lanes with |D − z| ≤ δ
   uint64_t free = 0;  ///< lanes with D − z > δ: free space in front of the surface
